@@ -1,0 +1,43 @@
+cmake_minimum_required(VERSION 3.25)
+project(goniocal VERSION 0.1.0 LANGUAGES C CXX)
+
+# Two kinds of configure reach this tree:
+#   host    (default): protocol, host library, CLI, firmware core + emulator, tests
+#   stm32f4 (toolchain cmake/arm-none-eabi.cmake): protocol + the firmware image only
+set(CMAKE_C_STANDARD 11)
+set(CMAKE_C_STANDARD_REQUIRED ON)
+set(CMAKE_C_EXTENSIONS OFF)
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+option(GONIOCAL_WERROR "Treat warnings as errors" OFF)
+option(GONIOCAL_FUZZ "Build libFuzzer targets (needs clang)" OFF)
+set(GONIOCAL_SANITIZE "" CACHE STRING "Sanitizers for the host build, e.g. address,undefined or thread")
+
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+include(GoniocalWarnings)
+
+if(CMAKE_CROSSCOMPILING)
+  add_subdirectory(protocol)
+  add_subdirectory(firmware)
+  return()
+endif()
+
+if(GONIOCAL_SANITIZE)
+  add_compile_options(-fsanitize=${GONIOCAL_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=${GONIOCAL_SANITIZE})
+endif()
+
+include(GoniocalDependencies)
+enable_testing()
+include(GoniocalTest)
+
+add_subdirectory(protocol)
+add_subdirectory(firmware)
+add_subdirectory(host)
+add_subdirectory(tests)
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists.txt)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,10 @@
+# One static library per module; each module's CMakeLists declares its own public/private links.
+# Modules: io (errors, atomic files, journals), transport, link, rig, camera, vision, model, calib,
+# acquisition; cli holds the thin `goniocal` front end.
+set(GONIOCAL_HOST_MODULES io transport link rig camera vision model calib acquisition)
+foreach(module IN LISTS GONIOCAL_HOST_MODULES)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
+    add_subdirectory(${module})
+  endif()
+endforeach()
+add_subdirectory(cli)

@@ -1,0 +1,16 @@
+// Each front-end area adds its subcommands to the one `goniocal` app. A command's callback
+// stores its exit code in `exit_code`; errors are thrown as goniocal::Error and mapped to
+// exit codes in main.cpp. Keep CLI11 out of every other header: it is slow to compile.
+#pragma once
+
+namespace CLI {
+class App;
+}
+
+namespace goniocal::cli {
+
+// Registration functions, one per area; each lives in host/cli/<area>_commands.cpp.
+// Add yours here and call it from main.cpp.
+void add_version_command(CLI::App& app, int& exit_code);
+
+}  // namespace goniocal::cli

@@ -1,0 +1,74 @@
+#include "io/atomic_file.h"
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+#include <string>
+
+#include "io/error.h"
+
+namespace goniocal::io {
+namespace {
+
+[[noreturn]] void fail(const std::string& what, const std::filesystem::path& path, int err) {
+  throw Error(ErrorKind::io, what + " '" + path.string() + "': " + std::strerror(err));
+}
+
+}  // namespace
+
+void sync_parent_directory(const std::filesystem::path& path) {
+  std::filesystem::path dir = path.parent_path();
+  if (dir.empty()) dir = ".";
+  int fd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (fd < 0) fail("cannot open directory", dir, errno);
+  if (::fsync(fd) != 0 && errno != EINVAL) {
+    int err = errno;
+    ::close(fd);
+    fail("cannot sync directory", dir, err);
+  }
+  ::close(fd);
+}
+
+void write_file_atomically(const std::filesystem::path& path, std::string_view contents) {
+  std::filesystem::path dir = path.parent_path();
+  std::string temp_template = (dir.empty() ? std::filesystem::path(".") : dir).string() + "/." +
+                              path.filename().string() + ".tmpXXXXXX";
+  int fd = ::mkstemp(temp_template.data());
+  if (fd < 0) fail("cannot create a temporary file beside", path, errno);
+  const std::filesystem::path temp_path = temp_template;
+  auto abandon = [&](const char* what) {
+    int err = errno;
+    ::close(fd);
+    ::unlink(temp_path.c_str());
+    fail(what, path, err);
+  };
+  const char* data = contents.data();
+  size_t left = contents.size();
+  while (left > 0) {
+    ssize_t n = ::write(fd, data, left);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      abandon("cannot write");
+    }
+    data += n;
+    left -= static_cast<size_t>(n);
+  }
+  if (::fchmod(fd, 0644) != 0) abandon("cannot set permissions of");
+  if (::fsync(fd) != 0) abandon("cannot sync");
+  if (::close(fd) != 0) {
+    int err = errno;
+    ::unlink(temp_path.c_str());
+    fail("cannot close", path, err);
+  }
+  if (::rename(temp_path.c_str(), path.c_str()) != 0) {
+    int err = errno;
+    ::unlink(temp_path.c_str());
+    fail("cannot rename the temporary file onto", path, err);
+  }
+  sync_parent_directory(path);
+}
+
+}  // namespace goniocal::io

@@ -1,0 +1,17 @@
+// Files that other programs read are replaced whole or not at all: the contents go to a
+// temporary file in the same directory, are fsync'd, then renamed over the target.
+#pragma once
+
+#include <filesystem>
+#include <string_view>
+
+namespace goniocal::io {
+
+// Writes `contents` to `path` atomically. Throws Error(io) naming the path on any failure;
+// on failure the previous file (if any) is untouched and no temporary is left behind.
+void write_file_atomically(const std::filesystem::path& path, std::string_view contents);
+
+// fsyncs the directory that holds `path`, so a rename or a new file survives a power cut.
+void sync_parent_directory(const std::filesystem::path& path);
+
+}  // namespace goniocal::io
