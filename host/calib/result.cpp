@@ -1,0 +1,239 @@
+// RESULT.json: writing and reading a CalibrationResult. NaN and absent values become null.
+#include "calib/result.h"
+
+#include <cmath>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "io/atomic_file.h"
+#include "io/error.h"
+
+namespace goniocal::calib {
+namespace {
+
+using nlohmann::json;
+
+json number_or_null(double value) { return std::isfinite(value) ? json(value) : json(nullptr); }
+
+json vector_json(const Eigen::Vector3d& v) { return json::array({v.x(), v.y(), v.z()}); }
+
+json intrinsics_json(const model::Intrinsics& values) {
+  json out = json::object();
+  for (int i = 0; i < model::kIntrinsicCount; ++i) {
+    out[std::string(model::kIntrinsicNames[static_cast<size_t>(i)])] =
+        number_or_null(values[static_cast<size_t>(i)]);
+  }
+  return out;
+}
+
+[[noreturn]] void bad(const std::string& where, const std::string& what) {
+  throw Error(ErrorKind::bad_input, where + ": " + what);
+}
+
+const json& member(const json& object, const char* key, const std::string& where) {
+  if (!object.is_object() || !object.contains(key)) bad(where, std::string("missing key '") + key + "'");
+  return object.at(key);
+}
+
+double number(const json& value, const std::string& where, const std::string& key) {
+  if (value.is_null()) return std::nan("");
+  if (!value.is_number()) bad(where, "key '" + key + "' is not a number");
+  return value.get<double>();
+}
+
+Eigen::Vector3d vector_from(const json& value, const std::string& where, const std::string& key) {
+  if (!value.is_array() || value.size() != 3) bad(where, "key '" + key + "' is not a 3-vector");
+  return {number(value[0], where, key), number(value[1], where, key), number(value[2], where, key)};
+}
+
+model::Intrinsics intrinsics_from(const json& object, const std::string& where, const std::string& key) {
+  model::Intrinsics out{};
+  for (int i = 0; i < model::kIntrinsicCount; ++i) {
+    const std::string name(model::kIntrinsicNames[static_cast<size_t>(i)]);
+    out[static_cast<size_t>(i)] = number(member(object, name.c_str(), where + ": " + key), where, key + "." + name);
+  }
+  return out;
+}
+
+}  // namespace
+
+std::string result_to_json(const CalibrationResult& r) {
+  json j;
+  j["model"] = r.model;
+  j["camera"] = {{"width", r.camera.width},
+                 {"height", r.camera.height},
+                 {"pixel_pitch_um", r.camera.pixel_pitch_um},
+                 {"focal_mm", r.camera.focal_mm}};
+  j["intrinsics"] = intrinsics_json(r.intrinsics);
+  j["std"] = intrinsics_json(r.std);
+  j["held"] = r.held;
+  j["R_rc"] = json::array();
+  for (int row = 0; row < 3; ++row) j["R_rc"].push_back({r.R_rc(row, 0), r.R_rc(row, 1), r.R_rc(row, 2)});
+  j["t_rc_mm"] = r.t_rc_mm ? vector_json(*r.t_rc_mm) : json(nullptr);
+  j["t_rc_std_mm"] = r.t_rc_std_mm ? vector_json(*r.t_rc_std_mm) : json(nullptr);
+  j["points"] = json::array();
+  for (const auto& p : r.points) {
+    j["points"].push_back({{"id", p.id},
+                           {"direction", vector_json(p.direction)},
+                           {"distance_m", p.distance_m ? json(*p.distance_m) : json(nullptr)},
+                           {"distance_std_m", p.distance_std_m ? number_or_null(*p.distance_std_m) : json(nullptr)}});
+  }
+  j["rms_px"] = {{"u", r.rms_u_px}, {"v", r.rms_v_px}};
+  j["angular_rms_arcsec"] = number_or_null(r.angular_rms_arcsec);
+  j["predicted_angular_error_arcsec"] = number_or_null(r.predicted_angular_error_arcsec);
+  j["n_observations"] = r.n_observations;
+  j["n_rejected"] = r.n_rejected;
+  j["warnings"] = r.warnings;
+  json matrix = json::array();
+  for (Eigen::Index row = 0; row < r.correlation.rows(); ++row) {
+    json line = json::array();
+    for (Eigen::Index col = 0; col < r.correlation.cols(); ++col) line.push_back(number_or_null(r.correlation(row, col)));
+    matrix.push_back(line);
+  }
+  j["correlation"] = {{"names", r.correlation_names}, {"matrix", matrix}};
+  j["solver"] = {{"iterations", r.solver.iterations},
+                 {"final_cost", r.solver.final_cost},
+                 {"converged", r.solver.converged},
+                 {"seconds", r.solver.seconds}};
+  j["residuals"] = json::array();
+  for (const auto& o : r.residuals) {
+    j["residuals"].push_back({{"point", o.point},
+                              {"psi_deg", number_or_null(o.psi_deg)},
+                              {"phi_deg", number_or_null(o.phi_deg)},
+                              {"u", o.u},
+                              {"v", o.v},
+                              {"du", o.du},
+                              {"dv", o.dv},
+                              {"rejected", o.rejected}});
+  }
+  if (r.cross_validation) {
+    json groups = json::array();
+    for (const auto& g : r.cross_validation->groups) {
+      groups.push_back({{"name", g.name},
+                        {"n_observations", g.n_observations},
+                        {"intrinsics", intrinsics_json(g.intrinsics)},
+                        {"rms_px", g.rms_px},
+                        {"heldout_rms_px", g.heldout_rms_px},
+                        {"heldout_rms_arcsec", g.heldout_rms_arcsec}});
+    }
+    j["cross_validation"] = {{"groups", groups},
+                             {"mean", intrinsics_json(r.cross_validation->mean)},
+                             {"std", intrinsics_json(r.cross_validation->std_dev)}};
+  } else {
+    j["cross_validation"] = nullptr;
+  }
+  j["source"] = r.source;
+  return j.dump(2) + "\n";
+}
+
+CalibrationResult result_from_json(std::string_view text, const std::string& where) {
+  json j;
+  try {
+    j = json::parse(text);
+  } catch (const json::parse_error& e) {
+    bad(where, std::string("not valid JSON: ") + e.what());
+  }
+  CalibrationResult r;
+  try {
+    r.model = member(j, "model", where).get<std::string>();
+    if (j.contains("camera")) {
+      const auto& c = j["camera"];
+      r.camera.width = member(c, "width", where).get<int>();
+      r.camera.height = member(c, "height", where).get<int>();
+      r.camera.pixel_pitch_um = number(member(c, "pixel_pitch_um", where), where, "camera.pixel_pitch_um");
+      r.camera.focal_mm = number(member(c, "focal_mm", where), where, "camera.focal_mm");
+    }
+    r.intrinsics = intrinsics_from(member(j, "intrinsics", where), where, "intrinsics");
+    r.std = intrinsics_from(member(j, "std", where), where, "std");
+    if (j.contains("held")) r.held = j["held"].get<std::vector<std::string>>();
+    const json& rows = member(j, "R_rc", where);
+    if (!rows.is_array() || rows.size() != 3) bad(where, "key 'R_rc' is not 3 rows");
+    for (int row = 0; row < 3; ++row) r.R_rc.row(row) = vector_from(rows[static_cast<size_t>(row)], where, "R_rc").transpose();
+    const json& t = member(j, "t_rc_mm", where);
+    if (!t.is_null()) r.t_rc_mm = vector_from(t, where, "t_rc_mm");
+    if (j.contains("t_rc_std_mm") && !j["t_rc_std_mm"].is_null()) r.t_rc_std_mm = vector_from(j["t_rc_std_mm"], where, "t_rc_std_mm");
+    for (const auto& p : member(j, "points", where)) {
+      ReferencePointResult point;
+      point.id = member(p, "id", where).get<std::string>();
+      point.direction = vector_from(member(p, "direction", where), where, "points.direction");
+      if (p.contains("distance_m") && !p["distance_m"].is_null()) point.distance_m = p["distance_m"].get<double>();
+      if (p.contains("distance_std_m") && !p["distance_std_m"].is_null()) point.distance_std_m = p["distance_std_m"].get<double>();
+      r.points.push_back(point);
+    }
+    const json& rms = member(j, "rms_px", where);
+    r.rms_u_px = number(member(rms, "u", where), where, "rms_px.u");
+    r.rms_v_px = number(member(rms, "v", where), where, "rms_px.v");
+    if (j.contains("angular_rms_arcsec")) r.angular_rms_arcsec = number(j["angular_rms_arcsec"], where, "angular_rms_arcsec");
+    if (j.contains("predicted_angular_error_arcsec"))
+      r.predicted_angular_error_arcsec = number(j["predicted_angular_error_arcsec"], where, "predicted_angular_error_arcsec");
+    r.n_observations = member(j, "n_observations", where).get<size_t>();
+    r.n_rejected = member(j, "n_rejected", where).get<size_t>();
+    r.warnings = member(j, "warnings", where).get<std::vector<std::string>>();
+    if (j.contains("correlation") && j["correlation"].is_object()) {
+      r.correlation_names = j["correlation"]["names"].get<std::vector<std::string>>();
+      const auto& m = j["correlation"]["matrix"];
+      const auto n = static_cast<Eigen::Index>(m.size());
+      r.correlation = Eigen::MatrixXd::Zero(n, n);
+      for (Eigen::Index row = 0; row < n; ++row)
+        for (Eigen::Index col = 0; col < n; ++col)
+          r.correlation(row, col) = number(m[static_cast<size_t>(row)][static_cast<size_t>(col)], where, "correlation.matrix");
+    }
+    if (j.contains("solver")) {
+      const auto& s = j["solver"];
+      r.solver.iterations = s.value("iterations", 0);
+      r.solver.final_cost = s.value("final_cost", 0.0);
+      r.solver.converged = s.value("converged", false);
+      r.solver.seconds = s.value("seconds", 0.0);
+    }
+    if (j.contains("residuals")) {
+      for (const auto& o : j["residuals"]) {
+        ObservationResidual res;
+        res.point = member(o, "point", where).get<std::string>();
+        res.psi_deg = number(member(o, "psi_deg", where), where, "residuals.psi_deg");
+        res.phi_deg = number(member(o, "phi_deg", where), where, "residuals.phi_deg");
+        res.u = number(member(o, "u", where), where, "residuals.u");
+        res.v = number(member(o, "v", where), where, "residuals.v");
+        res.du = number(member(o, "du", where), where, "residuals.du");
+        res.dv = number(member(o, "dv", where), where, "residuals.dv");
+        res.rejected = o.value("rejected", false);
+        r.residuals.push_back(res);
+      }
+    }
+    if (j.contains("cross_validation") && j["cross_validation"].is_object()) {
+      const auto& cv = j["cross_validation"];
+      CrossValidation out;
+      for (const auto& g : member(cv, "groups", where)) {
+        CrossValidationGroup group;
+        group.name = g.value("name", "");
+        group.n_observations = g.value("n_observations", size_t{0});
+        group.intrinsics = intrinsics_from(member(g, "intrinsics", where), where, "cross_validation.groups.intrinsics");
+        group.rms_px = g.value("rms_px", 0.0);
+        group.heldout_rms_px = g.value("heldout_rms_px", 0.0);
+        group.heldout_rms_arcsec = g.value("heldout_rms_arcsec", 0.0);
+        out.groups.push_back(group);
+      }
+      out.mean = intrinsics_from(member(cv, "mean", where), where, "cross_validation.mean");
+      out.std_dev = intrinsics_from(member(cv, "std", where), where, "cross_validation.std");
+      r.cross_validation = out;
+    }
+    if (j.contains("source")) r.source = j["source"].get<std::string>();
+  } catch (const json::exception& e) {
+    bad(where, std::string("unexpected value: ") + e.what());
+  }
+  return r;
+}
+
+void write_result_json(const std::filesystem::path& path, const CalibrationResult& result) {
+  io::write_file_atomically(path, result_to_json(result));
+}
+
+CalibrationResult read_result_json(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  if (!in) throw Error(ErrorKind::bad_input, path.string() + ": cannot open the result file");
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  return result_from_json(buffer.str(), path.string());
+}
+
+}  // namespace goniocal::calib

@@ -1,0 +1,123 @@
+// A calibration result as every goniocal solver hands it out (rotary table: issue 4; chessboard /
+// Zhang: issue 7), its RESULT.json form, and the exports other tools read.
+//
+// API (stable; reuse it rather than writing another result format):
+//   CalibrationResult                     fill what your solver knows; leave the rest empty/NaN
+//   result_to_json(r) / result_from_json(text, where)     RESULT.json text <-> struct
+//   write_result_json(path, r) / read_result_json(path)   atomically written; errors name the file
+//   fit_opencv_model(r)                   the nearest OpenCV 5-coefficient model of r's model,
+//                                         fitted over the calibrated field, with its error stated
+//   export_opencv_yaml(r, fit, path)      OpenCV FileStorage YAML: camera_matrix,
+//                                         distortion_coefficients, image_width, image_height
+//   export_mrcal_cameramodel(r, fit, path)  mrcal .cameramodel, LENSMODEL_OPENCV8 (k4..k6 = 0)
+// RESULT.json keys: model, intrinsics{ax..b2}, std{ax..b2} (null = held or unknown), held[],
+// R_rc (3 rows), t_rc_mm [x,y,z] or null, t_rc_std_mm, points[{id, direction, distance_m,
+// distance_std_m}], rms_px{u,v}, angular_rms_arcsec, predicted_angular_error_arcsec,
+// n_observations, n_rejected, warnings[], correlation{names, matrix}, camera{width, height,
+// pixel_pitch_um, focal_mm}, solver{iterations, final_cost, converged, seconds}, residuals[{point,
+// psi_deg, phi_deg, u, v, du, dv, rejected}] (du = predicted - observed), cross_validation (or null),
+// source, goniocal_version.
+#pragma once
+
+#include <Eigen/Core>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "model/camera_model.h"
+
+namespace goniocal::calib {
+
+struct CameraSpec {
+  int width = 0;
+  int height = 0;
+  double pixel_pitch_um = 0;
+  double focal_mm = 0;
+};
+
+struct ReferencePointResult {
+  std::string id;
+  Eigen::Vector3d direction = Eigen::Vector3d::UnitZ();  // unit vector p_R0 / |p_R0|, table frame
+  std::optional<double> distance_m;                      // |p_R0| where known (full model)
+  std::optional<double> distance_std_m;
+};
+
+// One observation's fit: `du`, `dv` are predicted minus observed, in pixels. For chessboard
+// results `point` holds "view:corner" and psi/phi are NaN.
+struct ObservationResidual {
+  std::string point;
+  double psi_deg = 0, phi_deg = 0;
+  double u = 0, v = 0;
+  double du = 0, dv = 0;
+  bool rejected = false;
+};
+
+// The four-interleaved-subset table (the method's Table 1) and a held-out check.
+struct CrossValidationGroup {
+  std::string name;  // "psi even / phi even" ...
+  size_t n_observations = 0;
+  model::Intrinsics intrinsics{};
+  double rms_px = 0;             // the group's own fit, per coordinate
+  double heldout_rms_px = 0;     // this group predicted by the fit on the other three
+  double heldout_rms_arcsec = 0;
+};
+struct CrossValidation {
+  std::vector<CrossValidationGroup> groups;
+  model::Intrinsics mean{}, std_dev{};
+};
+
+struct SolverStats {
+  int iterations = 0;
+  double final_cost = 0;
+  bool converged = false;
+  double seconds = 0;
+};
+
+struct CalibrationResult {
+  std::string model;  // "paper", "full", "zhang", ...
+  CameraSpec camera;
+  model::Intrinsics intrinsics{};
+  model::Intrinsics std{};         // NaN where held or unknown
+  std::vector<std::string> held;   // intrinsic names held fixed, e.g. {"b1"}
+  Eigen::Matrix3d R_rc = Eigen::Matrix3d::Identity();
+  std::optional<Eigen::Vector3d> t_rc_mm, t_rc_std_mm;
+  std::vector<ReferencePointResult> points;
+  double rms_u_px = 0, rms_v_px = 0;  // per coordinate, over accepted observations
+  double angular_rms_arcsec = 0;      // the residual RMS as an angle
+  double predicted_angular_error_arcsec = 0;  // RMS over the field of the intrinsics' uncertainty
+  size_t n_observations = 0;  // accepted + rejected
+  size_t n_rejected = 0;
+  std::vector<std::string> warnings;
+  std::vector<std::string> correlation_names;
+  Eigen::MatrixXd correlation;  // of the free parameters named in correlation_names
+  SolverStats solver;
+  std::vector<ObservationResidual> residuals;
+  std::optional<CrossValidation> cross_validation;
+  std::string source;
+};
+
+std::string result_to_json(const CalibrationResult& result);
+// `where` names the text's origin in error messages; throws Error(bad_input) naming the key.
+CalibrationResult result_from_json(std::string_view text, const std::string& where);
+void write_result_json(const std::filesystem::path& path, const CalibrationResult& result);
+CalibrationResult read_result_json(const std::filesystem::path& path);
+
+// The OpenCV model (fx, fy, cx, cy, k1, k2, p1, p2, k3) closest to the goniocal model over the
+// calibrated field. It cannot hold b1 (x-only scale) or b2 (skew-like term), and its p1/p2 are the
+// goniocal p2/p1; the fit absorbs what it can and states the rest as the projection error.
+struct OpenCvFit {
+  double fx = 0, fy = 0, cx = 0, cy = 0;
+  std::array<double, 5> distortion{};  // OpenCV order k1 k2 p1 p2 k3
+  double rms_error_px = 0;   // over a grid of the calibrated field
+  double max_error_px = 0;
+  std::string note;          // what the format cannot hold
+};
+OpenCvFit fit_opencv_model(const CalibrationResult& result);
+void export_opencv_yaml(const CalibrationResult& result, const OpenCvFit& fit,
+                        const std::filesystem::path& path);
+void export_mrcal_cameramodel(const CalibrationResult& result, const OpenCvFit& fit,
+                              const std::filesystem::path& path);
+
+}  // namespace goniocal::calib
