@@ -12,5 +12,6 @@ namespace goniocal::cli {
 // Registration functions, one per area; each lives in host/cli/<area>_commands.cpp.
 // Add yours here and call it from main.cpp.
 void add_version_command(CLI::App& app, int& exit_code);
+void add_chessboard_commands(CLI::App& app, int& exit_code);  // pattern, chessboard detect/calibrate
 
 }  // namespace goniocal::cli

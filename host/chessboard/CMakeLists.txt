@@ -1,0 +1,9 @@
+# The improved chessboard: pattern, exact renderer, detector and Zhang calibration (issue 7).
+add_library(goniocal_chessboard STATIC
+  pattern.cpp
+  render.cpp
+)
+target_include_directories(goniocal_chessboard PUBLIC ${PROJECT_SOURCE_DIR}/host)
+target_include_directories(goniocal_chessboard SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
+target_link_libraries(goniocal_chessboard PUBLIC goniocal_io ${OpenCV_LIBS} PRIVATE nlohmann_json::nlohmann_json)
+goniocal_warnings(goniocal_chessboard)

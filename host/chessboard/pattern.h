@@ -1,0 +1,127 @@
+// The improved chessboard (Zhao & Zhou 2015): a chessboard fenced by four long bars, with an
+// hourglass mark on the extension of one long row of inner corners that fixes the origin of the
+// numbering, so corner ids do not depend on the board's in-plane rotation.
+//
+// Board frame ("board units"): x along the board's width (columns), y along its height (rows),
+// origin at the chessboard's top-left outer corner, unit = one square. Page frame: millimetres,
+// origin at the page's top-left corner, y down (the SVG frame).
+//
+// Layout, in board units (S = square size, C = columns, R = rows of squares):
+//   squares  [0, C] x [0, R], square (c, r) black when c + r is even (top-left square black)
+//   corners  inner grid points (c, r), c = 1..C-1, r = 1..R-1
+//   line L   the inner row r = 1; the hourglass's centre (the origin) sits on it at x = -1
+//   hourglass two black triangles of base 1 and height 1/2 whose apexes meet at the origin
+//   bars     four black rectangles of thickness 1/2, half a square outside the content box
+//            [-1.5, C] x [0, R]; they do not touch each other (gaps at the frame's corners)
+// Numbering (the published rule, generalised): along L, corners get ids 0, n, 2n, ... by
+// distance from the origin (n = R-1, the corners of one short line); from each of them, the
+// corners of its short line follow by distance from L. So id = (c-1)*(R-1) + (r-1).
+#pragma once
+
+#include <array>
+#include <string>
+#include <vector>
+
+#include <opencv2/core/types.hpp>
+
+namespace goniocal::chessboard {
+
+// A black convex polygon of the pattern, vertices in board units, counter-clockwise in the
+// y-down frame is not required (any consistent order).
+struct Polygon {
+  std::vector<cv::Point2d> vertices;
+};
+
+struct Bar {
+  std::string name;  // "top", "bottom", "left", "right"
+  cv::Rect2d rect;   // board units
+};
+
+struct ImprovedBoard {
+  int cols = 6;  // squares along the width (the long side of the published board)
+  int rows = 5;  // squares along the height
+  double square_mm = 40.0;
+
+  int inner_cols() const { return cols - 1; }  // corners on a long line (L and its parallels)
+  int inner_rows() const { return rows - 1; }  // corners on a short line
+  int corner_count() const { return inner_cols() * inner_rows(); }
+
+  // Throws Error(bad_input) when the board cannot be drawn or numbered (fewer than 3x3 squares).
+  void validate() const;
+
+  // Board-unit position of corner `id` and the id of grid point (c, r).
+  cv::Point2d corner(int id) const;
+  int corner_id(int c, int r) const { return (c - 1) * inner_rows() + (r - 1); }
+  cv::Point2d origin() const { return {-1.0, 1.0}; }
+
+  std::array<Bar, 4> bars() const;
+  // Every black polygon: squares, the two hourglass triangles, the bars.
+  std::vector<Polygon> black_polygons() const;
+  std::array<Polygon, 2> hourglass() const;
+  // The content box the bars fence (squares + hourglass), board units.
+  cv::Rect2d content_box() const { return {-1.5, 0.0, cols + 1.5, static_cast<double>(rows)}; }
+  // Everything black, board units (bars included).
+  cv::Rect2d extent() const;
+
+  // True when the board-unit point is black (the renderer's reference colour function).
+  bool is_black(cv::Point2d p) const;
+};
+
+// A classic chessboard given by its inner corners (OpenCV's convention): (inner_cols+1) x
+// (inner_rows+1) squares, top-left square black, corner (c, r) at board point (c, r) for
+// c = 1..inner_cols, r = 1..inner_rows, id = (r-1)*inner_cols + (c-1) (row-major).
+struct PlainBoard {
+  int inner_cols = 9;
+  int inner_rows = 6;
+  double square_mm = 0.0;  // 0 when unknown (detection needs none; calibration does)
+
+  int corner_count() const { return inner_cols * inner_rows; }
+  cv::Point2d corner(int id) const {
+    return {static_cast<double>(id % inner_cols + 1), static_cast<double>(id / inner_cols + 1)};
+  }
+  void validate() const;
+};
+
+// What a renderer needs to draw a board: its black polygons (whose edges are the only places
+// where the colour changes), the white paper it is printed on, and the exact colour function.
+struct PrintedShape {
+  std::vector<Polygon> ink;
+  cv::Rect2d paper;  // board units
+  std::vector<cv::Point2d> corners;  // board units, index = id
+  bool has_origin = false;
+  cv::Point2d origin;
+  bool (*is_black)(const void* board, cv::Point2d p) = nullptr;
+  const void* board = nullptr;  // the board `is_black` reads; must outlive the shape
+};
+PrintedShape printed_shape(const ImprovedBoard& board);
+PrintedShape printed_shape(const PlainBoard& board);
+
+// Where the board sits on a page.
+struct PagedBoard {
+  ImprovedBoard board;
+  double page_width_mm = 420.0;
+  double page_height_mm = 297.0;
+  cv::Point2d board_origin_mm;  // page position of board point (0, 0)
+
+  cv::Point2d to_page_mm(cv::Point2d board_units) const {
+    return board_origin_mm + board_units * board.square_mm;
+  }
+};
+
+// Parses "A3", "A4" (either orientation is chosen to fit) or "WxH" in millimetres.
+// Throws Error(usage) naming the text when it is none of these.
+struct PageSize {
+  double width_mm;
+  double height_mm;
+};
+PageSize parse_page_size(const std::string& text);
+
+// Centres the board on the page, turning the page to landscape or portrait as needed.
+// Throws Error(bad_input) when the board does not fit, with both sizes in the message.
+PagedBoard place_on_page(const ImprovedBoard& board, PageSize page);
+
+std::string pattern_svg(const PagedBoard& paged);
+std::string pattern_json(const PagedBoard& paged);
+std::string pattern_pdf(const PagedBoard& paged);
+
+}  // namespace goniocal::chessboard

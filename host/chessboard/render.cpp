@@ -1,0 +1,279 @@
+#include "chessboard/render.h"
+
+#include <algorithm>
+#include <cmath>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
+
+namespace goniocal::chessboard {
+
+namespace {
+
+constexpr int kTile = 16;
+
+struct Segment {
+  cv::Point2d a, b;
+};
+
+struct Box {
+  double x0 = 1e300, y0 = 1e300, x1 = -1e300, y1 = -1e300;
+  void add(cv::Point2d p) {
+    x0 = std::min(x0, p.x), y0 = std::min(y0, p.y), x1 = std::max(x1, p.x), y1 = std::max(y1, p.y);
+  }
+  void grow(double m) { x0 -= m, y0 -= m, x1 += m, y1 += m; }
+};
+
+// Exact test: does the segment meet the box? (Bounding boxes overlap and the box's corners are
+// not all on one side of the segment's line.)
+bool segment_meets_box(const Segment& s, const Box& b) {
+  if (std::max(s.a.x, s.b.x) < b.x0 || std::min(s.a.x, s.b.x) > b.x1 ||
+      std::max(s.a.y, s.b.y) < b.y0 || std::min(s.a.y, s.b.y) > b.y1) {
+    return false;
+  }
+  cv::Point2d d = s.b - s.a;
+  auto side = [&](double x, double y) { return d.x * (y - s.a.y) - d.y * (x - s.a.x); };
+  double c[4] = {side(b.x0, b.y0), side(b.x1, b.y0), side(b.x0, b.y1), side(b.x1, b.y1)};
+  bool pos = false, neg = false;
+  for (double v : c) pos |= v >= 0, neg |= v <= 0;
+  return pos && neg;
+}
+
+std::vector<Segment> edges_of(const SceneBoard& board) {
+  std::vector<Segment> edges;
+  for (const Polygon& poly : board.shape.ink) {
+    for (std::size_t i = 0; i < poly.vertices.size(); ++i) {
+      edges.push_back({poly.vertices[i], poly.vertices[(i + 1) % poly.vertices.size()]});
+    }
+  }
+  if (board.paper) {
+    const cv::Rect2d& p = board.shape.paper;
+    cv::Point2d c[4] = {p.tl(), {p.x + p.width, p.y}, p.br(), {p.x, p.y + p.height}};
+    for (int i = 0; i < 4; ++i) edges.push_back({c[i], c[(i + 1) % 4]});
+  }
+  return edges;
+}
+
+// Board-space box covering the image square [x0, x1] x [y0, y1] (its corners and edge midpoints
+// mapped, grown by a margin for the mapping's curvature). False when part of it is unmappable.
+bool board_box(const BoardView& view, double x0, double y0, double x1, double y1, Box& box) {
+  cv::Point2d b;
+  for (int i = 0; i <= 2; ++i) {
+    for (int j = 0; j <= 2; ++j) {
+      if (!view.pixel_to_board({x0 + (x1 - x0) * i / 2, y0 + (y1 - y0) * j / 2}, b)) return false;
+      box.add(b);
+    }
+  }
+  box.grow(0.05 * std::max(box.x1 - box.x0, box.y1 - box.y0) + 1e-9);
+  return true;
+}
+
+// What one board paints over one point: nothing (-1), paper (0) or ink (1).
+int paint_at(const SceneBoard& board, cv::Point2d pixel) {
+  cv::Point2d b;
+  if (!board.view->pixel_to_board(pixel, b)) return -1;
+  if (board.shape.is_black(board.shape.board, b)) return 1;
+  return board.paper && board.shape.paper.contains(b) ? 0 : -1;
+}
+
+double value_at(const std::vector<const SceneBoard*>& boards, cv::Point2d pixel,
+                const RenderStyle& style) {
+  double v = style.background;
+  for (const SceneBoard* board : boards) {
+    int paint = paint_at(*board, pixel);
+    if (paint == 1) v = style.black;
+    if (paint == 0) v = style.white;
+  }
+  return v;
+}
+
+}  // namespace
+
+HomographyView::HomographyView(const cv::Matx33d& board_to_pixel)
+    : h_(board_to_pixel), h_inv_(board_to_pixel.inv()) {}
+
+static bool apply_homography(const cv::Matx33d& h, cv::Point2d in, cv::Point2d& out) {
+  cv::Vec3d q = h * cv::Vec3d(in.x, in.y, 1.0);
+  if (!(q[2] > 1e-12)) return false;
+  out = {q[0] / q[2], q[1] / q[2]};
+  return true;
+}
+
+bool HomographyView::board_to_pixel(cv::Point2d board, cv::Point2d& pixel) const {
+  return apply_homography(h_, board, pixel);
+}
+bool HomographyView::pixel_to_board(cv::Point2d pixel, cv::Point2d& board) const {
+  // The board must lie in front: the forward homography's w must be positive there.
+  if (!apply_homography(h_inv_, pixel, board) && !apply_homography(-h_inv_, pixel, board)) {
+    return false;
+  }
+  cv::Vec3d q = h_ * cv::Vec3d(board.x, board.y, 1.0);
+  return q[2] > 0;
+}
+
+CameraView::CameraView(const PinholeCamera& camera, cv::Vec3d rvec, cv::Vec3d tvec, double square_mm)
+    : cam_(camera), translation_(tvec), square_mm_(square_mm) {
+  cv::Rodrigues(rvec, rotation_);
+}
+
+bool CameraView::board_to_pixel(cv::Point2d board, cv::Point2d& pixel) const {
+  cv::Vec3d p = rotation_ * cv::Vec3d(board.x * square_mm_, board.y * square_mm_, 0.0) + translation_;
+  if (!(p[2] > 0)) return false;
+  double x = p[0] / p[2], y = p[1] / p[2], r2 = x * x + y * y;
+  double radial = 1 + r2 * (cam_.k1 + r2 * (cam_.k2 + r2 * cam_.k3));
+  double xd = x * radial + 2 * cam_.p1 * x * y + cam_.p2 * (r2 + 2 * x * x);
+  double yd = y * radial + cam_.p1 * (r2 + 2 * y * y) + 2 * cam_.p2 * x * y;
+  pixel = {cam_.cx + cam_.fx * xd, cam_.cy + cam_.fy * yd};
+  return true;
+}
+
+bool CameraView::pixel_to_board(cv::Point2d pixel, cv::Point2d& board) const {
+  double xd = (pixel.x - cam_.cx) / cam_.fx, yd = (pixel.y - cam_.cy) / cam_.fy;
+  double x = xd, y = yd;
+  for (int it = 0; it < 30; ++it) {  // fixed-point inverse of the distortion
+    double r2 = x * x + y * y;
+    double radial = 1 + r2 * (cam_.k1 + r2 * (cam_.k2 + r2 * cam_.k3));
+    double dx = 2 * cam_.p1 * x * y + cam_.p2 * (r2 + 2 * x * x);
+    double dy = cam_.p1 * (r2 + 2 * y * y) + 2 * cam_.p2 * x * y;
+    x = (xd - dx) / radial;
+    y = (yd - dy) / radial;
+  }
+  // Ray (x, y, 1) in the camera frame meets the board plane z_board = 0.
+  cv::Matx33d rt = rotation_.t();
+  cv::Vec3d dir = rt * cv::Vec3d(x, y, 1.0), origin = -(rt * translation_);
+  if (std::abs(dir[2]) < 1e-12) return false;
+  double s = -origin[2] / dir[2];
+  if (!(s > 0)) return false;
+  cv::Vec3d p = origin + s * dir;
+  board = {p[0] / square_mm_, p[1] / square_mm_};
+  return true;
+}
+
+cv::Matx33d make_board_homography(cv::Rect2d extent, cv::Point2d centre, double scale,
+                                  double roll_deg, double tilt_deg, double tilt_axis_deg,
+                                  double focal_px) {
+  // Board point -> plane coordinates (pixels, centred), then a rotation of the plane in space
+  // seen by a pinhole camera at distance focal_px (so the centre keeps the scale).
+  double r = roll_deg * CV_PI / 180, t = tilt_deg * CV_PI / 180, a = tilt_axis_deg * CV_PI / 180;
+  cv::Matx33d centre_board(scale, 0, -scale * (extent.x + extent.width / 2), 0, scale,
+                           -scale * (extent.y + extent.height / 2), 0, 0, 1);
+  cv::Matx33d roll(std::cos(r), -std::sin(r), 0, std::sin(r), std::cos(r), 0, 0, 0, 1);
+  cv::Vec3d axis(std::cos(a), std::sin(a), 0);
+  cv::Matx33d tilt;
+  cv::Rodrigues(axis * t, tilt);
+  // Plane point (x, y) -> camera point tilt * (x, y, 0) + (0, 0, focal) -> pixel.
+  cv::Matx33d plane_to_camera(tilt(0, 0), tilt(0, 1), 0, tilt(1, 0), tilt(1, 1), 0, tilt(2, 0),
+                              tilt(2, 1), focal_px);
+  cv::Matx33d k(focal_px, 0, centre.x, 0, focal_px, centre.y, 0, 0, 1);
+  cv::Matx33d h = k * plane_to_camera * roll * centre_board;
+  return h * (1.0 / h(2, 2));
+}
+
+cv::Mat render_scene_exact(cv::Size size, const std::vector<SceneBoard>& boards,
+                           const RenderStyle& style) {
+  cv::Mat image(size, CV_64F, cv::Scalar(style.background));
+  std::vector<std::vector<Segment>> edges;
+  for (const SceneBoard& b : boards) edges.push_back(edges_of(b));
+  const int n = std::max(1, style.supersampling);
+
+  for (int ty = 0; ty < size.height; ty += kTile) {
+    for (int tx = 0; tx < size.width; tx += kTile) {
+      int tx1 = std::min(tx + kTile, size.width), ty1 = std::min(ty + kTile, size.height);
+      // Which boards have an edge in this tile, and which edges.
+      std::vector<const SceneBoard*> present;
+      std::vector<std::vector<const Segment*>> tile_edges;
+      bool tile_uniform = true;
+      for (std::size_t i = 0; i < boards.size(); ++i) {
+        present.push_back(&boards[i]);
+        tile_edges.emplace_back();
+        Box box;
+        if (!board_box(*boards[i].view, tx - 0.5, ty - 0.5, tx1 - 0.5, ty1 - 0.5, box)) {
+          tile_uniform = false;
+          for (const Segment& s : edges[i]) tile_edges.back().push_back(&s);
+          continue;
+        }
+        for (const Segment& s : edges[i]) {
+          if (segment_meets_box(s, box)) tile_edges.back().push_back(&s);
+        }
+        if (!tile_edges.back().empty()) tile_uniform = false;
+      }
+      if (tile_uniform) {
+        double v = value_at(present, {(tx + tx1 - 1) / 2.0, (ty + ty1 - 1) / 2.0}, style);
+        image(cv::Range(ty, ty1), cv::Range(tx, tx1)).setTo(v);
+        continue;
+      }
+      for (int y = ty; y < ty1; ++y) {
+        auto* row = image.ptr<double>(y);
+        for (int x = tx; x < tx1; ++x) {
+          bool pixel_uniform = true;
+          for (std::size_t i = 0; i < boards.size() && pixel_uniform; ++i) {
+            if (tile_edges[i].empty()) continue;
+            Box box;
+            if (!board_box(*boards[i].view, x - 0.5, y - 0.5, x + 0.5, y + 0.5, box)) {
+              pixel_uniform = false;
+              break;
+            }
+            for (const Segment* s : tile_edges[i]) {
+              if (segment_meets_box(*s, box)) {
+                pixel_uniform = false;
+                break;
+              }
+            }
+          }
+          if (pixel_uniform) {
+            row[x] = value_at(present, {double(x), double(y)}, style);
+            continue;
+          }
+          double sum = 0;
+          for (int j = 0; j < n; ++j) {
+            for (int i = 0; i < n; ++i) {
+              sum += value_at(present, {x - 0.5 + (i + 0.5) / n, y - 0.5 + (j + 0.5) / n}, style);
+            }
+          }
+          row[x] = sum / (n * n);
+        }
+      }
+    }
+  }
+
+  if (style.vignetting > 0) {
+    double cx = (size.width - 1) / 2.0, cy = (size.height - 1) / 2.0;
+    double r2max = cx * cx + cy * cy;
+    for (int y = 0; y < size.height; ++y) {
+      auto* row = image.ptr<double>(y);
+      for (int x = 0; x < size.width; ++x) {
+        double r2 = ((x - cx) * (x - cx) + (y - cy) * (y - cy)) / r2max;
+        row[x] *= 1.0 - style.vignetting * r2;
+      }
+    }
+  }
+  if (style.blur_sigma > 0) {
+    cv::GaussianBlur(image, image, cv::Size(), style.blur_sigma, style.blur_sigma,
+                     cv::BORDER_REPLICATE);
+  }
+  if (style.noise_sigma > 0) {
+    cv::Mat noise(size, CV_64F);
+    cv::RNG rng(style.seed);
+    rng.fill(noise, cv::RNG::NORMAL, 0.0, style.noise_sigma);
+    image += noise;
+  }
+  return image;
+}
+
+cv::Mat render_scene(cv::Size size, const std::vector<SceneBoard>& boards, const RenderStyle& style) {
+  cv::Mat exact = render_scene_exact(size, boards, style);
+  cv::Mat out;
+  exact.convertTo(out, CV_8U);  // rounds and saturates
+  return out;
+}
+
+std::vector<cv::Point2d> true_corners(const SceneBoard& board) {
+  std::vector<cv::Point2d> out;
+  for (const cv::Point2d& c : board.shape.corners) {
+    cv::Point2d p(NAN, NAN);
+    board.view->board_to_pixel(c, p);
+    out.push_back(p);
+  }
+  return out;
+}
+
+}  // namespace goniocal::chessboard
