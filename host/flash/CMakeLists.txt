@@ -1,0 +1,3 @@
+add_library(goniocal_flash STATIC firmware_image.cpp)
+target_link_libraries(goniocal_flash PUBLIC goniocal_io)
+goniocal_warnings(goniocal_flash)

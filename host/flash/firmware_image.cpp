@@ -1,0 +1,197 @@
+#include "flash/firmware_image.h"
+
+#include <cstring>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+#include "io/error.h"
+
+namespace goniocal::flash {
+namespace {
+
+[[noreturn]] void bad(const std::filesystem::path& path, const std::string& what) {
+  throw Error(ErrorKind::bad_input, "firmware image '" + path.string() + "': " + what);
+}
+
+std::vector<uint8_t> read_all(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) bad(path, "cannot be opened");
+  std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (in.bad()) bad(path, "cannot be read");
+  return bytes;
+}
+
+// Segments by address, merged into one image with 0xFF between them.
+FirmwareImage assemble(const std::filesystem::path& path, const std::map<uint32_t, std::vector<uint8_t>>& segments) {
+  if (segments.empty()) bad(path, "holds no loadable data");
+  FirmwareImage image;
+  image.source = path;
+  image.base = segments.begin()->first;
+  uint64_t end = image.base;
+  for (const auto& [address, data] : segments) {
+    if (address < end) bad(path, "segments overlap at address 0x" + [&] {
+      std::ostringstream s;
+      s << std::hex << address;
+      return s.str();
+    }());
+    end = static_cast<uint64_t>(address) + data.size();
+  }
+  if (end - image.base > 64u * 1024u * 1024u) bad(path, "spans more than 64 MiB: segments far apart");
+  image.bytes.assign(static_cast<size_t>(end - image.base), 0xFF);
+  for (const auto& [address, data] : segments) {
+    std::memcpy(image.bytes.data() + (address - image.base), data.data(), data.size());
+  }
+  return image;
+}
+
+int hex_digit(char c) {
+  if (c >= '0' && c <= '9') return c - '0';
+  if (c >= 'A' && c <= 'F') return c - 'A' + 10;
+  if (c >= 'a' && c <= 'f') return c - 'a' + 10;
+  return -1;
+}
+
+FirmwareImage load_hex(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  if (!in) bad(path, "cannot be opened");
+  std::map<uint32_t, std::vector<uint8_t>> segments;
+  uint32_t upper = 0;  // from extended linear (04) or segment (02) address records
+  bool ended = false;
+  std::string line;
+  for (int number = 1; std::getline(in, line); ++number) {
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.empty()) continue;
+    const std::string where = "line " + std::to_string(number);
+    if (ended) bad(path, where + ": data after the end-of-file record");
+    if (line[0] != ':' || line.size() < 11 || line.size() % 2 == 0) bad(path, where + ": not an Intel HEX record");
+    std::vector<uint8_t> rec;
+    for (size_t i = 1; i < line.size(); i += 2) {
+      int hi = hex_digit(line[i]), lo = hex_digit(line[i + 1]);
+      if (hi < 0 || lo < 0) bad(path, where + ": a character that is not a hex digit");
+      rec.push_back(static_cast<uint8_t>(hi * 16 + lo));
+    }
+    const size_t count = rec[0];
+    if (rec.size() != count + 5) bad(path, where + ": its byte count does not match its length");
+    uint8_t sum = 0;
+    for (uint8_t b : rec) sum = static_cast<uint8_t>(sum + b);
+    if (sum != 0) bad(path, where + ": checksum mismatch");
+    const uint32_t offset = static_cast<uint32_t>(rec[1] << 8 | rec[2]);
+    const uint8_t type = rec[3];
+    const uint8_t* data = rec.data() + 4;
+    switch (type) {
+      case 0x00: {
+        uint32_t address = upper + offset;
+        // Consecutive records extend the segment they continue; keeps the map small.
+        if (!segments.empty()) {
+          auto& [last_address, last] = *segments.rbegin();
+          if (last_address + last.size() == address) {
+            last.insert(last.end(), data, data + count);
+            break;
+          }
+        }
+        if (segments.count(address)) bad(path, where + ": data for an address given twice");
+        segments[address].assign(data, data + count);
+        break;
+      }
+      case 0x01: ended = true; break;
+      case 0x02:
+        if (count != 2) bad(path, where + ": extended segment address record of wrong length");
+        upper = static_cast<uint32_t>((data[0] << 8 | data[1]) << 4);
+        break;
+      case 0x04:
+        if (count != 2) bad(path, where + ": extended linear address record of wrong length");
+        upper = static_cast<uint32_t>(data[0] << 8 | data[1]) << 16;
+        break;
+      case 0x03:
+      case 0x05: break;  // start addresses: the vector table says where to start
+      default: bad(path, where + ": unknown record type " + std::to_string(type));
+    }
+  }
+  if (!ended) bad(path, "has no end-of-file record: truncated?");
+  return assemble(path, segments);
+}
+
+template <typename T>
+T little_endian(const std::vector<uint8_t>& bytes, size_t offset) {
+  T value = 0;
+  for (size_t i = 0; i < sizeof(T); ++i) value = static_cast<T>(value | static_cast<T>(bytes[offset + i]) << (8 * i));
+  return value;
+}
+
+FirmwareImage load_elf(const std::filesystem::path& path) {
+  const std::vector<uint8_t> file = read_all(path);
+  if (file.size() < 52 || std::memcmp(file.data(), "\x7f" "ELF", 4) != 0) bad(path, "is not an ELF file");
+  if (file[4] != 1) bad(path, "is not a 32-bit ELF file");
+  if (file[5] != 1) bad(path, "is not a little-endian ELF file");
+  if (little_endian<uint16_t>(file, 18) != 40) bad(path, "is not an ARM ELF file (e_machine != EM_ARM)");
+  const uint32_t phoff = little_endian<uint32_t>(file, 28);
+  const uint16_t phentsize = little_endian<uint16_t>(file, 42);
+  const uint16_t phnum = little_endian<uint16_t>(file, 44);
+  if (phentsize < 32 || static_cast<uint64_t>(phoff) + static_cast<uint64_t>(phnum) * phentsize > file.size()) {
+    bad(path, "program header table lies outside the file");
+  }
+  std::map<uint32_t, std::vector<uint8_t>> segments;
+  for (uint16_t i = 0; i < phnum; ++i) {
+    const size_t ph = phoff + static_cast<size_t>(i) * phentsize;
+    const uint32_t type = little_endian<uint32_t>(file, ph);
+    const uint32_t offset = little_endian<uint32_t>(file, ph + 4);
+    const uint32_t physical = little_endian<uint32_t>(file, ph + 12);  // load address: .data's copy lives in flash
+    const uint32_t file_size = little_endian<uint32_t>(file, ph + 16);
+    if (type != 1 || file_size == 0) continue;  // PT_LOAD with bytes in the file only
+    if (static_cast<uint64_t>(offset) + file_size > file.size()) {
+      bad(path, "program header " + std::to_string(i) + " points past the end of the file");
+    }
+    if (segments.count(physical)) bad(path, "two segments load at the same address");
+    segments[physical].assign(file.begin() + offset, file.begin() + offset + file_size);
+  }
+  return assemble(path, segments);
+}
+
+std::string hex32(uint32_t value) {
+  char text[16];
+  std::snprintf(text, sizeof text, "0x%08x", value);
+  return text;
+}
+
+}  // namespace
+
+FirmwareImage load_firmware_image(const std::filesystem::path& path, uint32_t bin_base) {
+  std::string ext = path.extension().string();
+  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  if (ext == ".hex" || ext == ".ihex") return load_hex(path);
+  if (ext == ".elf" || ext == ".axf") return load_elf(path);
+  if (ext != ".bin") bad(path, "unknown format: the name must end in .bin, .hex or .elf");
+  FirmwareImage image;
+  image.source = path;
+  image.base = bin_base;
+  image.bytes = read_all(path);
+  if (image.bytes.empty()) bad(path, "is empty");
+  return image;
+}
+
+void check_image_fits_target(const FirmwareImage& image, const TargetMemory& target) {
+  const std::string name = "firmware image '" + image.source.string() + "'";
+  auto refuse = [&](const std::string& why) { throw Error(ErrorKind::incompatible, name + " " + why); };
+  if (image.base != target.flash_base) {
+    refuse("starts at " + hex32(image.base) + ", not at the flash base " + hex32(target.flash_base));
+  }
+  if (image.bytes.size() > target.flash_size) {
+    refuse("is " + std::to_string(image.bytes.size()) + " bytes; the flash holds " + std::to_string(target.flash_size));
+  }
+  if (image.bytes.size() < 8) refuse("is too short to hold a vector table");
+  const uint32_t stack = little_endian<uint32_t>(image.bytes, 0);
+  const uint32_t reset = little_endian<uint32_t>(image.bytes, 4);
+  auto inside = [](uint32_t a, uint32_t base, uint32_t size) { return a > base && a - base <= size; };
+  if (!(inside(stack, target.sram_base, target.sram_size) || inside(stack, target.ccm_base, target.ccm_size)) ||
+      stack % 4 != 0) {
+    refuse("has no vector table for this MCU: initial stack pointer " + hex32(stack) +
+           " is not an aligned address in SRAM or CCM");
+  }
+  if ((reset & 1u) == 0 || (reset & ~1u) < image.base || (reset & ~1u) >= image.end()) {
+    refuse("has no vector table for this MCU: reset handler " + hex32(reset) +
+           " is not a Thumb address inside the image");
+  }
+}
+
+}  // namespace goniocal::flash

@@ -1,0 +1,20 @@
+# Flashing: image loaders, the ROM bootloader model, and (with the flasher) the whole path.
+set(tiny_dir ${CMAKE_CURRENT_BINARY_DIR}/tiny)
+if(ARM_NONE_EABI_GCC)
+  get_filename_component(arm_bin ${ARM_NONE_EABI_GCC} DIRECTORY)
+  add_custom_command(
+    OUTPUT ${tiny_dir}/tiny.elf ${tiny_dir}/tiny.bin ${tiny_dir}/tiny.hex
+    COMMAND ${CMAKE_COMMAND} -E make_directory ${tiny_dir}
+    COMMAND ${ARM_NONE_EABI_GCC} -mcpu=cortex-m4 -mthumb -Os -nostdlib -ffreestanding
+            -T ${CMAKE_CURRENT_SOURCE_DIR}/tiny_firmware.ld ${CMAKE_CURRENT_SOURCE_DIR}/tiny_firmware.c
+            -o ${tiny_dir}/tiny.elf
+    COMMAND ${arm_bin}/arm-none-eabi-objcopy -O binary ${tiny_dir}/tiny.elf ${tiny_dir}/tiny.bin
+    COMMAND ${arm_bin}/arm-none-eabi-objcopy -O ihex ${tiny_dir}/tiny.elf ${tiny_dir}/tiny.hex
+    DEPENDS tiny_firmware.c tiny_firmware.ld
+    COMMENT "Cross-compiling the tiny test firmware")
+  add_custom_target(flash_tiny_firmware ALL DEPENDS ${tiny_dir}/tiny.elf)
+endif()
+
+goniocal_add_gtest(flash_image_test flash SOURCES firmware_image_test.cpp LIBS goniocal_flash)
+target_compile_definitions(flash_image_test PRIVATE TINY_FIRMWARE_DIR="${tiny_dir}")
+goniocal_add_gtest(flash_rom_model_test flash SOURCES rom_model_test.cpp LIBS goniocal_stm32rom)

@@ -1,0 +1,130 @@
+#include "flash/firmware_image.h"
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+#include "io/error.h"
+
+namespace goniocal::flash {
+namespace {
+
+const std::filesystem::path tiny = TINY_FIRMWARE_DIR;
+
+class TempDir : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = std::filesystem::temp_directory_path() /
+           ("goniocal-flash-" + std::to_string(::getpid()) + "-" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    std::filesystem::create_directories(dir_);
+  }
+  void TearDown() override { std::filesystem::remove_all(dir_); }
+  std::filesystem::path write(const std::string& name, const std::string& contents) {
+    auto p = dir_ / name;
+    std::ofstream(p, std::ios::binary) << contents;
+    return p;
+  }
+  std::filesystem::path dir_;
+};
+
+template <typename F>
+std::string error_of(F&& f, ErrorKind expected_kind) {
+  try {
+    f();
+  } catch (const Error& e) {
+    EXPECT_EQ(static_cast<int>(e.kind()), static_cast<int>(expected_kind)) << e.what();
+    return e.what();
+  }
+  ADD_FAILURE() << "no error thrown";
+  return {};
+}
+
+TEST(FirmwareImage, TheThreeFormatsOfOneBuildGiveTheSameBytes) {
+  const FirmwareImage bin = load_firmware_image(tiny / "tiny.bin");
+  const FirmwareImage hex = load_firmware_image(tiny / "tiny.hex");
+  const FirmwareImage elf = load_firmware_image(tiny / "tiny.elf");
+  EXPECT_EQ(bin.base, 0x08000000u);
+  EXPECT_EQ(hex.base, 0x08000000u);
+  EXPECT_EQ(elf.base, 0x08000000u);
+  ASSERT_GT(bin.bytes.size(), 8u);
+  EXPECT_EQ(hex.bytes, bin.bytes);
+  EXPECT_EQ(elf.bytes, bin.bytes);
+  // .data's initial value travels in flash, right after the code: the ELF's load address was used.
+  const uint8_t pattern[] = {0x78, 0x56, 0x34, 0x12};
+  EXPECT_NE(std::search(bin.bytes.begin(), bin.bytes.end(), pattern, pattern + 4), bin.bytes.end());
+  EXPECT_NO_THROW(check_image_fits_target(elf, TargetMemory{}));
+}
+
+TEST_F(TempDir, HexWithABadChecksumNamesTheLine) {
+  std::ifstream in(tiny / "tiny.hex");
+  std::string first, rest, line;
+  std::getline(in, first);
+  while (std::getline(in, line)) rest += line + "\n";
+  std::string corrupted = first;  // ":LLAAAATTDD..": flip a digit of the address field
+  corrupted[4] = corrupted[4] == '0' ? '1' : '0';
+  auto path = write("bad.hex", corrupted + "\n" + rest);
+  std::string msg = error_of([&] { load_firmware_image(path); }, ErrorKind::bad_input);
+  EXPECT_NE(msg.find("line 1: checksum mismatch"), std::string::npos) << msg;
+}
+
+TEST_F(TempDir, TruncatedHexIsRefused) {
+  std::ifstream in(tiny / "tiny.hex");
+  std::string line;
+  std::getline(in, line);
+  auto path = write("cut.hex", line + "\n");
+  std::string msg = error_of([&] { load_firmware_image(path); }, ErrorKind::bad_input);
+  EXPECT_NE(msg.find("no end-of-file record"), std::string::npos) << msg;
+}
+
+TEST_F(TempDir, GarbageHexNamesTheLine) {
+  auto path = write("garbage.hex", ":00000001FF\n");  // an EOF record first is fine...
+  EXPECT_THROW(load_firmware_image(path), Error);      // ...but then nothing is loadable
+  auto path2 = write("garbage2.hex", ":10000000ZZ\n");
+  std::string msg = error_of([&] { load_firmware_image(path2); }, ErrorKind::bad_input);
+  EXPECT_NE(msg.find("line 1"), std::string::npos) << msg;
+}
+
+TEST_F(TempDir, ElfForAnotherMachineIsRefused) {
+  std::string msg = error_of([&] { load_firmware_image("/bin/true", 0); }, ErrorKind::bad_input);
+  EXPECT_NE(msg.find("unknown format"), std::string::npos) << msg;
+  std::filesystem::copy_file("/bin/true", dir_ / "host.elf");
+  msg = error_of([&] { load_firmware_image(dir_ / "host.elf"); }, ErrorKind::bad_input);
+  EXPECT_NE(msg.find("not a 32-bit ELF"), std::string::npos) << msg;
+  auto path = write("short.elf", "\x7f" "ELF");
+  msg = error_of([&] { load_firmware_image(path); }, ErrorKind::bad_input);
+  EXPECT_NE(msg.find("not an ELF"), std::string::npos) << msg;
+}
+
+TEST_F(TempDir, ImagesThatCannotRunOnTheTargetAreRefusedBeforeAnyErase) {
+  FirmwareImage good = load_firmware_image(tiny / "tiny.bin");
+  TargetMemory f405;
+
+  FirmwareImage moved = good;
+  moved.base = 0x08004000u;
+  EXPECT_NE(error_of([&] { check_image_fits_target(moved, f405); }, ErrorKind::incompatible).find("flash base"),
+            std::string::npos);
+
+  FirmwareImage huge = good;
+  huge.bytes.resize(f405.flash_size + 4, 0xFF);
+  EXPECT_NE(error_of([&] { check_image_fits_target(huge, f405); }, ErrorKind::incompatible).find("the flash holds"),
+            std::string::npos);
+
+  FirmwareImage no_vectors = good;
+  std::fill(no_vectors.bytes.begin(), no_vectors.bytes.begin() + 8, 0xFF);
+  EXPECT_NE(error_of([&] { check_image_fits_target(no_vectors, f405); }, ErrorKind::incompatible)
+                .find("initial stack pointer"),
+            std::string::npos);
+
+  FirmwareImage arm_mode_reset = good;
+  arm_mode_reset.bytes[4] &= 0xFE;  // an even reset vector would fault on a Cortex-M
+  EXPECT_NE(error_of([&] { check_image_fits_target(arm_mode_reset, f405); }, ErrorKind::incompatible)
+                .find("reset handler"),
+            std::string::npos);
+
+  auto empty = write("empty.bin", "");
+  EXPECT_NE(error_of([&] { load_firmware_image(empty); }, ErrorKind::bad_input).find("is empty"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace goniocal::flash
