@@ -7,6 +7,10 @@
 
 #include "io/error.h"
 
+extern "C" {
+#include "goniocal/protocol/wire.h"
+}
+
 namespace goniocal::flash {
 namespace {
 
@@ -170,7 +174,63 @@ FirmwareImage load_firmware_image(const std::filesystem::path& path, uint32_t bi
   return image;
 }
 
-void check_image_fits_target(const FirmwareImage& image, const TargetMemory& target) {
+std::vector<uint16_t> TargetMemory::sectors_covering(uint32_t address, size_t size) const {
+  std::vector<uint16_t> sectors;
+  uint64_t start = flash_base;
+  const uint64_t first = address, last = static_cast<uint64_t>(address) + size;
+  for (size_t s = 0; s < sector_sizes.size(); ++s) {
+    const uint64_t end = start + sector_sizes[s];
+    if (start < last && first < end) sectors.push_back(static_cast<uint16_t>(s));
+    start = end;
+  }
+  return sectors;
+}
+
+FirmwareRecord read_firmware_record(const FirmwareImage& image) {
+  const std::string name = "firmware image '" + image.source.string() + "'";
+  auto refuse = [&](const std::string& why) -> FirmwareRecord {
+    throw Error(ErrorKind::incompatible, name + " " + why);
+  };
+  const std::vector<uint8_t>& b = image.bytes;
+  const size_t at = FirmwareRecord::offset;
+  if (b.size() < at + FirmwareRecord::size) return refuse("is too short to hold a goniocal version record");
+  if (little_endian<uint32_t>(b, at) != FirmwareRecord::magic) {
+    return refuse("has no goniocal version record at offset 0x200: not a goniocal rig firmware");
+  }
+  FirmwareRecord r;
+  r.record_version = little_endian<uint16_t>(b, at + 0x04);
+  if (r.record_version != 1 || little_endian<uint16_t>(b, at + 0x06) != FirmwareRecord::size) {
+    return refuse("has a version record of an unknown layout (version " + std::to_string(r.record_version) + ")");
+  }
+  const uint32_t record_crc = little_endian<uint32_t>(b, at + 0x7C);
+  if (gp_crc32(b.data() + at, 0x7C) != record_crc) return refuse("has a corrupted version record (CRC mismatch)");
+  r.load_address = little_endian<uint32_t>(b, at + 0x08);
+  r.image_size = little_endian<uint32_t>(b, at + 0x0C);
+  r.image_crc32 = little_endian<uint32_t>(b, at + 0x10);
+  r.mcu_dev_id = little_endian<uint16_t>(b, at + 0x14);
+  r.board_id = little_endian<uint16_t>(b, at + 0x16);
+  auto text = [&](size_t offset, size_t length) {
+    const char* p = reinterpret_cast<const char*>(b.data() + at + offset);
+    return std::string(p, strnlen(p, length));
+  };
+  r.firmware_version = text(0x1C, 32);
+  r.build_id = text(0x3C, 48);
+  r.board_name = text(0x6C, 16);
+  if (r.image_size != b.size()) {
+    return refuse("is " + std::to_string(b.size()) + " bytes but its record says " + std::to_string(r.image_size) +
+                  ": truncated or padded");
+  }
+  // The image CRC reads both CRC fields as zero, so the record can hold it.
+  std::vector<uint8_t> patched = b;
+  std::fill_n(patched.begin() + static_cast<std::ptrdiff_t>(at + 0x10), 4, 0);
+  std::fill_n(patched.begin() + static_cast<std::ptrdiff_t>(at + 0x7C), 4, 0);
+  if (gp_crc32(patched.data(), patched.size()) != r.image_crc32) {
+    return refuse("is corrupted: its CRC-32 does not match the one stamped in its version record");
+  }
+  return r;
+}
+
+FirmwareRecord check_image_fits_target(const FirmwareImage& image, const TargetMemory& target) {
   const std::string name = "firmware image '" + image.source.string() + "'";
   auto refuse = [&](const std::string& why) { throw Error(ErrorKind::incompatible, name + " " + why); };
   if (image.base != target.flash_base) {
@@ -192,6 +252,14 @@ void check_image_fits_target(const FirmwareImage& image, const TargetMemory& tar
     refuse("has no vector table for this MCU: reset handler " + hex32(reset) +
            " is not a Thumb address inside the image");
   }
+  FirmwareRecord record = read_firmware_record(image);
+  if (record.load_address != target.flash_base) refuse("says it loads at " + hex32(record.load_address));
+  if (record.mcu_dev_id != target.product_id) {
+    char s[96];
+    std::snprintf(s, sizeof s, "is built for MCU 0x%03x, not this rig's 0x%03x", record.mcu_dev_id, target.product_id);
+    refuse(s);
+  }
+  return record;
 }
 
 }  // namespace goniocal::flash

@@ -15,6 +15,6 @@ if(ARM_NONE_EABI_GCC)
   add_custom_target(flash_tiny_firmware ALL DEPENDS ${tiny_dir}/tiny.elf)
 endif()
 
-goniocal_add_gtest(flash_image_test flash SOURCES firmware_image_test.cpp LIBS goniocal_flash)
+goniocal_add_gtest(flash_image_test flash SOURCES firmware_image_test.cpp LIBS goniocal_flash goniocal_protocol)
 target_compile_definitions(flash_image_test PRIVATE TINY_FIRMWARE_DIR="${tiny_dir}")
 goniocal_add_gtest(flash_rom_model_test flash SOURCES rom_model_test.cpp LIBS goniocal_stm32rom)

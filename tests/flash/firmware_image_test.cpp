@@ -2,14 +2,45 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cstring>
 #include <fstream>
 
 #include "io/error.h"
+
+extern "C" {
+#include "goniocal/protocol/wire.h"
+}
 
 namespace goniocal::flash {
 namespace {
 
 const std::filesystem::path tiny = TINY_FIRMWARE_DIR;
+
+void put32(std::vector<uint8_t>& b, size_t at, uint32_t v) {
+  for (int i = 0; i < 4; ++i) b[at + i] = static_cast<uint8_t>(v >> (8 * i));
+}
+
+// Gives an image the version record the firmware build stamps (layout in build_info.h), the
+// way tools/stamp_image.py does: size, image CRC with both CRC fields read as zero, record CRC.
+FirmwareImage with_record(FirmwareImage image, uint16_t mcu = 0x413) {
+  const size_t at = FirmwareRecord::offset;
+  image.bytes.resize(std::max<size_t>(image.bytes.size(), at + FirmwareRecord::size + 64), 0xFF);
+  std::fill_n(image.bytes.begin() + at, FirmwareRecord::size, 0);
+  put32(image.bytes, at, FirmwareRecord::magic);
+  image.bytes[at + 4] = 1;
+  image.bytes[at + 6] = FirmwareRecord::size;
+  put32(image.bytes, at + 0x08, 0x08000000u);
+  put32(image.bytes, at + 0x0C, static_cast<uint32_t>(image.bytes.size()));
+  image.bytes[at + 0x14] = static_cast<uint8_t>(mcu);
+  image.bytes[at + 0x15] = static_cast<uint8_t>(mcu >> 8);
+  std::memcpy(image.bytes.data() + at + 0x1C, "9.8.7", 5);
+  std::memcpy(image.bytes.data() + at + 0x3C, "test-build", 10);
+  std::memcpy(image.bytes.data() + at + 0x6C, "goniocal-f405", 13);
+  put32(image.bytes, at + 0x10, gp_crc32(image.bytes.data(), image.bytes.size()));
+  put32(image.bytes, at + 0x7C, gp_crc32(image.bytes.data() + at, 0x7C));
+  return image;
+}
 
 class TempDir : public ::testing::Test {
  protected:
@@ -53,7 +84,47 @@ TEST(FirmwareImage, TheThreeFormatsOfOneBuildGiveTheSameBytes) {
   // .data's initial value travels in flash, right after the code: the ELF's load address was used.
   const uint8_t pattern[] = {0x78, 0x56, 0x34, 0x12};
   EXPECT_NE(std::search(bin.bytes.begin(), bin.bytes.end(), pattern, pattern + 4), bin.bytes.end());
-  EXPECT_NO_THROW(check_image_fits_target(elf, TargetMemory{}));
+}
+
+TEST(FirmwareImage, TheVersionRecordIsReadAndChecked) {
+  const FirmwareImage good = with_record(load_firmware_image(tiny / "tiny.bin"));
+  const FirmwareRecord record = check_image_fits_target(good, TargetMemory{});
+  EXPECT_EQ(record.firmware_version, "9.8.7");
+  EXPECT_EQ(record.build_id, "test-build");
+  EXPECT_EQ(record.board_name, "goniocal-f405");
+
+  FirmwareImage flipped = good;
+  flipped.bytes.back() ^= 0x01;
+  EXPECT_THROW(
+      {
+        try {
+          check_image_fits_target(flipped, TargetMemory{});
+        } catch (const Error& e) {
+          EXPECT_NE(std::string(e.what()).find("CRC-32 does not match"), std::string::npos) << e.what();
+          throw;
+        }
+      },
+      Error);
+
+  FirmwareImage cut = good;
+  cut.bytes.resize(cut.bytes.size() - 16);
+  EXPECT_THROW(check_image_fits_target(cut, TargetMemory{}), Error);
+
+  const FirmwareImage other_mcu = with_record(load_firmware_image(tiny / "tiny.bin"), 0x419);
+  try {
+    check_image_fits_target(other_mcu, TargetMemory{});
+    ADD_FAILURE() << "an F42x image was accepted";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.kind(), ErrorKind::incompatible);
+    EXPECT_NE(std::string(e.what()).find("built for MCU 0x419"), std::string::npos) << e.what();
+  }
+
+  try {
+    check_image_fits_target(load_firmware_image(tiny / "tiny.bin"), TargetMemory{});
+    ADD_FAILURE() << "an image without a record was accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("version record"), std::string::npos) << e.what();
+  }
 }
 
 TEST_F(TempDir, HexWithABadChecksumNamesTheLine) {
@@ -97,7 +168,7 @@ TEST_F(TempDir, ElfForAnotherMachineIsRefused) {
 }
 
 TEST_F(TempDir, ImagesThatCannotRunOnTheTargetAreRefusedBeforeAnyErase) {
-  FirmwareImage good = load_firmware_image(tiny / "tiny.bin");
+  FirmwareImage good = with_record(load_firmware_image(tiny / "tiny.bin"));
   TargetMemory f405;
 
   FirmwareImage moved = good;
