@@ -1,0 +1,38 @@
+# The STM32F405 firmware image (cross configure only: cmake --preset stm32f4).
+# Produces goniocal-fw-stm32f4.elf/.bin/.hex, stamps the version record and checks the budget.
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+
+set(port_dir ${CMAKE_CURRENT_SOURCE_DIR})
+set(image goniocal-fw-stm32f4)
+
+add_executable(goniocal_fw_stm32f4
+  startup.c
+  main.c
+  build_info.c
+  bootloader.c
+  clock.c
+  gpio.c
+  reset_cause.c
+  timebase.c
+  usart.c)
+set_target_properties(goniocal_fw_stm32f4 PROPERTIES OUTPUT_NAME ${image} SUFFIX .elf
+  LINK_DEPENDS ${port_dir}/stm32f405.ld)
+goniocal_warnings(goniocal_fw_stm32f4)
+target_compile_definitions(goniocal_fw_stm32f4 PRIVATE
+  GONIOCAL_FIRMWARE_VERSION="${PROJECT_VERSION}"
+  GONIOCAL_FIRMWARE_VERSION_NUMBER=${PROJECT_VERSION_MAJOR}*65536+${PROJECT_VERSION_MINOR}*256+${PROJECT_VERSION_PATCH})
+target_link_options(goniocal_fw_stm32f4 PRIVATE
+  -T${port_dir}/stm32f405.ld
+  -Wl,-Map=${CMAKE_CURRENT_BINARY_DIR}/${image}.map
+  -Wl,--print-memory-usage)
+
+set(out ${CMAKE_CURRENT_BINARY_DIR}/${image})
+add_custom_command(TARGET goniocal_fw_stm32f4 POST_BUILD
+  COMMAND ${Python3_EXECUTABLE} ${port_dir}/tools/stamp_image.py
+          --elf $<TARGET_FILE:goniocal_fw_stm32f4> --objcopy ${CMAKE_OBJCOPY}
+          --source-dir ${PROJECT_SOURCE_DIR} --bin ${out}.bin --hex ${out}.hex
+  COMMAND ${CMAKE_COMMAND} -DELF=$<TARGET_FILE:goniocal_fw_stm32f4> -DSIZE_TOOL=${CMAKE_SIZE}
+          -P ${port_dir}/check_image_size.cmake
+  BYPRODUCTS ${out}.bin ${out}.hex
+  COMMENT "Stamping ${image} (version record, .bin, .hex) and checking the size budget"
+  VERBATIM)
