@@ -34,10 +34,12 @@ size_t gp_frame_encode(const gp_header* header, const uint8_t* payload, size_t p
   if (payload_len > 0) memcpy(raw + GP_HEADER_SIZE, payload, payload_len);
   size_t body = GP_HEADER_SIZE + payload_len;
   gp_put_u32(raw + body, gp_crc32(raw, body));
-  size_t n = gp_cobs_encode(raw, body + GP_CRC_SIZE, out, cap);
-  if (n == 0 || n >= cap) return 0;
-  out[n] = GP_FRAME_DELIMITER;
-  return n + 1;
+  if (cap < 2) return 0;
+  out[0] = GP_FRAME_DELIMITER;
+  size_t n = gp_cobs_encode(raw, body + GP_CRC_SIZE, out + 1, cap - 1);
+  if (n == 0 || n + 2 > cap) return 0;
+  out[n + 1] = GP_FRAME_DELIMITER;
+  return n + 2;
 }
 
 gp_frame_error gp_frame_parse(const uint8_t* raw, size_t len, gp_frame* frame) {

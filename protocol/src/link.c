@@ -142,7 +142,10 @@ static void handle_frame(gp_link* link, const gp_frame* frame, uint32_t now_ms) 
   if ((frame->header.flags & GP_FLAG_RELIABLE) == 0) return;
   uint8_t behind = (uint8_t)(link->rx_expected - frame->header.seq);
   link->ack_pending = 1;
-  if (behind == 0) {
+  if (behind == 0 && link->config.hold_when_window_full &&
+      link->tx_count >= link->config.tx_slot_count) {
+    ++link->counters.held; /* not acknowledged: the peer sends it again */
+  } else if (behind == 0) {
     ++link->rx_expected;
     link->config.deliver(link->config.user, type, frame->header.seq, frame->payload,
                          frame->payload_len);

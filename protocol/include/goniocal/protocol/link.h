@@ -47,6 +47,7 @@ typedef struct gp_link_counters {
   uint32_t duplicates;     /* reliable frames received again (acked, not delivered) */
   uint32_t out_of_order;   /* reliable frames ahead of the expected seq (dropped) */
   uint32_t resets;         /* sessions started by either side */
+  uint32_t held;           /* reliable frames not accepted because our window was full */
 } gp_link_counters;
 
 /* One entry of the transmit window. */
@@ -75,6 +76,11 @@ typedef struct gp_link_config {
   uint8_t tx_slot_count;
   uint32_t retransmit_timeout_ms; /* 0 = GP_LINK_DEFAULT_RETRANSMIT_MS */
   uint8_t max_retransmits;        /* per frame, then GP_LINK_FAILED; 0 = retry forever */
+  /* Nonzero: accept (deliver and ack) a new reliable frame only while our own window has a
+   * free slot, so every delivered command can be answered at once; the peer retransmits the
+   * frame later. Set it on the answering side (the MCU) only: if both sides held, two full
+   * windows could wait for each other forever. */
+  uint8_t hold_when_window_full;
 } gp_link_config;
 
 typedef struct gp_link {

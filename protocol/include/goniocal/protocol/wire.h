@@ -19,9 +19,9 @@ extern "C" {
 #define GP_CRC_SIZE 4u      /* CRC-32 (IEEE), little-endian */
 #define GP_MAX_PAYLOAD 128u
 #define GP_MAX_RAW_FRAME (GP_HEADER_SIZE + GP_MAX_PAYLOAD + GP_CRC_SIZE)
-/* COBS adds at most one byte per 254 plus one; then the 0x00 delimiter. */
+/* COBS adds at most one byte per 254 plus one; a frame on the wire is 0x00 COBS(...) 0x00. */
 #define GP_COBS_MAX_ENCODED(n) ((n) + ((n) / 254u) + 1u)
-#define GP_MAX_ENCODED_FRAME (GP_COBS_MAX_ENCODED(GP_MAX_RAW_FRAME) + 1u)
+#define GP_MAX_ENCODED_FRAME (GP_COBS_MAX_ENCODED(GP_MAX_RAW_FRAME) + 2u)
 #define GP_FRAME_DELIMITER 0x00u
 
 /* Header flag bits. */
@@ -54,7 +54,8 @@ size_t gp_cobs_encode(const uint8_t* in, size_t len, uint8_t* out, size_t cap);
  * malformed (contains 0x00, a code runs past the end) or does not fit in cap. */
 size_t gp_cobs_decode(const uint8_t* in, size_t len, uint8_t* out, size_t cap);
 
-/* Builds header + payload + CRC, COBS-encodes it and appends the 0x00 delimiter. Returns the
+/* Builds header + payload + CRC, COBS-encodes it and puts a 0x00 delimiter before and after it
+ * (the leading one ends any garbage on the line, so this frame is never lost to it). Returns the
  * number of bytes written to out, or 0 if payload_len > GP_MAX_PAYLOAD or cap is too small
  * (GP_MAX_ENCODED_FRAME always suffices). */
 size_t gp_frame_encode(const gp_header* header, const uint8_t* payload, size_t payload_len,
