@@ -8,3 +8,7 @@ goniocal_add_script_test(vectors_c protocol
 goniocal_add_gtest(protocol_test protocol
   SOURCES frame_test.cpp link_test.cpp vectors_test.cpp
   LIBS goniocal_protocol nlohmann_json::nlohmann_json)
+
+# SPEC.md's message tables are generated from the C table and must be current.
+goniocal_add_script_test(spec_tables_current protocol
+  COMMAND $<TARGET_FILE:print_spec_tables> --check ${PROJECT_SOURCE_DIR}/protocol/SPEC.md TIMEOUT 30)
