@@ -50,14 +50,15 @@ typedef enum rig_reset_cause {
   RIG_RESET_UNKNOWN = 5
 } rig_reset_cause;
 
-/* What the board is, reported by the identify exchange. Strings are NUL-terminated, static. */
+/* What the board is, reported by the identify exchange (protocol IDENTIFY reply). Strings are
+ * NUL-terminated and static; longer than 16 characters they are cut on the wire. */
 typedef struct rig_board_info {
-  const char* board;   /* e.g. "goniocal-ctl-r1", "goniocal-sim" */
-  const char* mcu;     /* e.g. "STM32F405RG", "linux-sim" */
-  uint32_t mcu_uid;    /* a hash of the MCU's unique id (0 if none) */
-  uint32_t fw_version; /* (major << 16) | (minor << 8) | patch */
-  uint32_t build_id;   /* e.g. first 32 bits of the git commit; the stm32 image also keeps it
-                          in its version record at a fixed address */
+  const char* board;            /* e.g. "goniocal-ctl-r1", "goniocal-sim" */
+  const char* firmware_version; /* e.g. "0.1.0" (the stm32 port: from its version record) */
+  const char* build_id;         /* e.g. git describe (the stm32 port: from its version record) */
+  uint8_t mcu_id[12];           /* the STM32 96-bit unique id; the sim: a fixed pattern */
+  uint32_t capabilities;        /* extra GP_CAP_* bits, e.g. GP_CAP_EMULATED; the core adds
+                                   hardware trigger and index homing itself */
 } rig_board_info;
 
 typedef struct rig_port {
@@ -120,7 +121,8 @@ typedef struct rig_port {
   /* [MAIN] Status LED on/off; the core blinks patterns (slow = idle, fast = fault). */
   void (*status_led)(void* ctx, bool on);
   /* [MAIN] Leave the application and enter the serial bootloader (system memory on the
-   * STM32). Does not return on hardware; the sim may return (then the core reports an error). */
+   * STM32). Does not return. The core calls it after the ENTER_BOOTLOADER response has been
+   * acknowledged. NULL: not supported (the sim); the command then answers NOT_SUPPORTED. */
   void (*enter_bootloader)(void* ctx);
   /* [ISR][MAIN] Mask interrupts and return the previous mask; restore it. The core uses these
    * around short sections shared with its ISR hooks. The sim (single-threaded) may make them

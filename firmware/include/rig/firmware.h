@@ -43,6 +43,10 @@ void rig_firmware_init(const rig_port* port);
  * the watchdog, blink the LED. Call it continuously; each call is bounded (no waiting). */
 void rig_firmware_poll(void);
 
+/* [MAIN] True while a move, homing or trigger is in progress. The sim runs its virtual clock
+ * fast then and at real time otherwise; a port may use it to decide when to sleep. */
+bool rig_firmware_busy(void);
+
 /* [ISR] The periodic step timer, at port->step_tick_hz. Advances each axis' trapezoidal
  * profile by one tick, emits at most one step per axis (axis_direction / axis_step), samples
  * the safety inputs while moving and freezes motion on a limit in the direction of travel,
