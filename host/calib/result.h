@@ -85,8 +85,8 @@ struct CalibrationResult {
   std::optional<Eigen::Vector3d> t_rc_mm, t_rc_std_mm;
   std::vector<ReferencePointResult> points;
   double rms_u_px = 0, rms_v_px = 0;  // per coordinate, over accepted observations
-  double angular_rms_arcsec = 0;      // the residual RMS as an angle
-  double predicted_angular_error_arcsec = 0;  // RMS over the field of the intrinsics' uncertainty
+  double angular_rms_arcsec = 0;      // the residual RMS as an angle, per coordinate
+  double predicted_angular_error_arcsec = 0;  // RMS over the field, common rotation removed
   size_t n_observations = 0;  // accepted + rejected
   size_t n_rejected = 0;
   std::vector<std::string> warnings;

@@ -1,0 +1,97 @@
+#include "calib/simulate.h"
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+#include <random>
+
+#include "io/error.h"
+
+namespace goniocal::calib {
+
+model::Intrinsics published_intrinsics() {
+  return {4562.11, 4562.96, 988.90, 1024.51, -0.3145, -0.0019, 0.9129, 3.59e-5, 2.0e-4, 0.0, 4.42e-5};
+}
+
+CameraSpec published_camera() { return CameraSpec{2048, 2048, 5.5, 25.0}; }
+
+std::vector<double> AngleGrid::values() const {
+  if (!(step_deg > 0) || max_deg < min_deg) throw Error(ErrorKind::usage, "angle grid: need step > 0 and max >= min");
+  std::vector<double> out;
+  const int n = static_cast<int>(std::floor((max_deg - min_deg) / step_deg + 1e-9));
+  for (int i = 0; i <= n; ++i) out.push_back(min_deg + step_deg * i);
+  return out;
+}
+
+std::vector<SimulatedPoint> points_at_distances(const std::vector<double>& distances_m) {
+  std::vector<SimulatedPoint> points;
+  const double n = static_cast<double>(distances_m.size());
+  for (size_t k = 0; k < distances_m.size(); ++k) {
+    SimulatedPoint p;
+    p.id = "P" + std::to_string(k + 1);
+    p.distance_m = distances_m[k];
+    const double offset = 0.02 * (static_cast<double>(k) - (n - 1) / 2.0);
+    p.direction = Eigen::Vector3d(0.002 + offset, -0.001 - 0.5 * offset, 1).normalized();
+    points.push_back(p);
+  }
+  return points;
+}
+
+Simulation simulate(const SimulationConfig& c) {
+  constexpr double kDeg = M_PI / 180.0;
+  Simulation sim;
+  std::mt19937_64 rng(c.seed);
+  std::normal_distribution<double> gauss(0.0, 1.0);
+  const Eigen::Matrix3d r_rc = (Eigen::AngleAxisd(c.rotation_deg.z() * kDeg, Eigen::Vector3d::UnitZ()) *
+                                Eigen::AngleAxisd(c.rotation_deg.y() * kDeg, Eigen::Vector3d::UnitY()) *
+                                Eigen::AngleAxisd(c.rotation_deg.x() * kDeg, Eigen::Vector3d::UnitX()))
+                                   .toRotationMatrix();
+  const Eigen::Vector3d t_m = c.t_rc_mm / 1000.0;
+  const auto psis = c.psi.values(), phis = c.phi.values();
+  for (const auto& point : c.points) {
+    const Eigen::Vector3d p_r0 = point.direction.normalized() * point.distance_m;
+    for (double psi : psis) {
+      for (double phi : phis) {
+        const Eigen::Vector3d p_c = r_rc * model::table_rotation(psi * kDeg, phi * kDeg) * p_r0 + t_m;
+        double uv[2];
+        if (!model::project(c.intrinsics.data(), p_c.data(), uv)) continue;
+        Observation o;
+        o.point = point.id;
+        o.psi_deg = psi + c.encoder_noise_arcsec / 3600.0 * gauss(rng);
+        o.phi_deg = phi + c.encoder_noise_arcsec / 3600.0 * gauss(rng);
+        o.u = uv[0] + c.noise_px * gauss(rng);
+        o.v = uv[1] + c.noise_px * gauss(rng);
+        if (o.u < 0 || o.v < 0 || o.u > c.camera.width - 1.0 || o.v > c.camera.height - 1.0) {
+          ++sim.n_outside_image;
+          continue;
+        }
+        o.line = sim.observations.size() + 2;
+        sim.observations.push_back(o);
+      }
+    }
+  }
+  std::uniform_real_distribution<double> uniform(0.0, 1.0);
+  for (int k = 0; k < c.outliers && !sim.observations.empty(); ++k) {
+    auto& o = sim.observations[static_cast<size_t>(uniform(rng) * static_cast<double>(sim.observations.size())) %
+                               sim.observations.size()];
+    const double size = 3 + 7 * uniform(rng), angle = 2 * M_PI * uniform(rng);
+    o.u = std::clamp(o.u + size * std::cos(angle), 0.0, c.camera.width - 1.0);
+    o.v = std::clamp(o.v + size * std::sin(angle), 0.0, c.camera.height - 1.0);
+  }
+  CalibrationResult& t = sim.truth;
+  t.model = "truth";
+  t.camera = c.camera;
+  t.intrinsics = c.intrinsics;
+  t.std.fill(std::nan(""));
+  t.R_rc = r_rc;
+  t.t_rc_mm = c.t_rc_mm;
+  for (const auto& point : c.points) t.points.push_back({point.id, point.direction.normalized(), point.distance_m, std::nullopt});
+  t.rms_u_px = t.rms_v_px = c.noise_px;
+  t.n_observations = sim.observations.size();
+  if (sim.n_outside_image > 0)
+    t.warnings.push_back(std::to_string(sim.n_outside_image) + " simulated spots fell outside the image and were dropped");
+  t.source = "simulate seed " + std::to_string(c.seed);
+  return sim;
+}
+
+}  // namespace goniocal::calib

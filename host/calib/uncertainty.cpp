@@ -1,0 +1,90 @@
+#include "calib/uncertainty.h"
+
+#include <Eigen/QR>
+#include <cmath>
+#include <vector>
+
+namespace goniocal::calib {
+
+void fill_uncertainty(CalibrationResult& result, const IntrinsicsCovariance& intrinsics, const Eigen::Matrix3d* t_rc,
+                      const Eigen::Matrix<double, 11, 3>* intrinsics_t_rc) {
+  std::vector<int> free_intrinsics;
+  for (int i = 0; i < model::kIntrinsicCount; ++i) {
+    const double var = intrinsics(i, i);
+    const bool held = var <= 0;
+    result.std[static_cast<size_t>(i)] = held ? std::nan("") : std::sqrt(var);
+    if (!held) free_intrinsics.push_back(i);
+  }
+  const auto nf = static_cast<Eigen::Index>(free_intrinsics.size());
+  const Eigen::Index n = nf + (t_rc ? 3 : 0);
+  Eigen::MatrixXd cov = Eigen::MatrixXd::Zero(n, n);
+  result.correlation_names.clear();
+  for (Eigen::Index a = 0; a < nf; ++a) {
+    result.correlation_names.emplace_back(model::kIntrinsicNames[static_cast<size_t>(free_intrinsics[static_cast<size_t>(a)])]);
+    for (Eigen::Index b = 0; b < nf; ++b)
+      cov(a, b) = intrinsics(free_intrinsics[static_cast<size_t>(a)], free_intrinsics[static_cast<size_t>(b)]);
+  }
+  if (t_rc) {
+    for (const char* name : {"t_x", "t_y", "t_z"}) result.correlation_names.emplace_back(name);
+    cov.block(nf, nf, 3, 3) = *t_rc;
+    for (Eigen::Index a = 0; a < nf; ++a)
+      for (Eigen::Index b = 0; b < 3; ++b) {
+        cov(a, nf + b) = (*intrinsics_t_rc)(free_intrinsics[static_cast<size_t>(a)], b);
+        cov(nf + b, a) = cov(a, nf + b);
+      }
+    result.t_rc_std_mm = Eigen::Vector3d(std::sqrt((*t_rc)(0, 0)), std::sqrt((*t_rc)(1, 1)), std::sqrt((*t_rc)(2, 2))) * 1000.0;
+  }
+  const Eigen::VectorXd sd = cov.diagonal().cwiseMax(0).cwiseSqrt();
+  result.correlation = cov.array() / (sd * sd.transpose()).array();
+  result.predicted_angular_error_arcsec = predicted_angular_error_arcsec(result.intrinsics, intrinsics, result.camera);
+}
+
+double predicted_angular_error_arcsec(const model::Intrinsics& intrinsics, const IntrinsicsCovariance& covariance,
+                                      const CameraSpec& camera) {
+  // d ray / d intrinsics over an 11x11 grid of the image, stacked.
+  const int grid = 11;
+  std::vector<Eigen::Matrix<double, 3, model::kIntrinsicCount>> jacobians;
+  std::vector<Eigen::Vector3d> rays;
+  for (int i = 0; i < grid; ++i) {
+    for (int j = 0; j < grid; ++j) {
+      const double u = (camera.width - 1.0) * (0.05 + 0.9 * i / (grid - 1.0));
+      const double v = (camera.height - 1.0) * (0.05 + 0.9 * j / (grid - 1.0));
+      Eigen::Vector3d ray;
+      if (!model::unproject(intrinsics, u, v, &ray)) continue;
+      Eigen::Matrix<double, 3, model::kIntrinsicCount> jacobian;
+      bool ok = true;
+      for (int k = 0; k < model::kIntrinsicCount && ok; ++k) {
+        const double h = std::max(1e-7, 1e-7 * std::abs(intrinsics[static_cast<size_t>(k)]));
+        model::Intrinsics plus = intrinsics, minus = intrinsics;
+        plus[static_cast<size_t>(k)] += h;
+        minus[static_cast<size_t>(k)] -= h;
+        Eigen::Vector3d rp, rm;
+        ok = model::unproject(plus, u, v, &rp) && model::unproject(minus, u, v, &rm);
+        jacobian.col(k) = (rp - rm) / (2 * h);
+      }
+      if (!ok) continue;
+      jacobians.push_back(jacobian);
+      rays.push_back(ray);
+    }
+  }
+  if (jacobians.empty()) return std::nan("");
+  const auto n = static_cast<Eigen::Index>(jacobians.size());
+  Eigen::MatrixXd stacked(3 * n, model::kIntrinsicCount), rotation(3 * n, 3);
+  for (Eigen::Index k = 0; k < n; ++k) {
+    stacked.block(3 * k, 0, 3, model::kIntrinsicCount) = jacobians[static_cast<size_t>(k)];
+    const Eigen::Vector3d& r = rays[static_cast<size_t>(k)];
+    // A small rotation w moves every ray by w x r = -[r]x w.
+    Eigen::Matrix3d cross;
+    cross << 0, r.z(), -r.y(), -r.z(), 0, r.x(), r.y(), -r.x(), 0;
+    rotation.block(3 * k, 0, 3, 3) = cross;
+  }
+  // A common rotation of all rays (e.g. from the principal point) is taken up by R_RC and is no
+  // error of a measured angle: remove it before propagating.
+  const Eigen::MatrixXd q = Eigen::HouseholderQR<Eigen::MatrixXd>(rotation).householderQ() * Eigen::MatrixXd::Identity(3 * n, 3);
+  const Eigen::MatrixXd relative = stacked - q * (q.transpose() * stacked);
+  // A unit ray's small change is perpendicular to it, so its length is the angle.
+  const double mean_variance = (relative * covariance * relative.transpose()).trace() / static_cast<double>(n);
+  return std::sqrt(std::max(mean_variance, 0.0)) * 180.0 / M_PI * 3600.0;
+}
+
+}  // namespace goniocal::calib

@@ -1,0 +1,24 @@
+// Turning a covariance into what a result reports: standard deviations, the correlation matrix
+// of the free parameters, and the predicted angular error of a measured direction.
+#pragma once
+
+#include <Eigen/Core>
+
+#include "calib/result.h"
+
+namespace goniocal::calib {
+
+using IntrinsicsCovariance = Eigen::Matrix<double, model::kIntrinsicCount, model::kIntrinsicCount>;
+
+// Fills result.std, t_rc_std_mm, correlation_names/correlation and
+// predicted_angular_error_arcsec. t_rc covariances (metres^2) may be null. Held parameters
+// (zero variance) are left out of the correlation and get a NaN std.
+void fill_uncertainty(CalibrationResult& result, const IntrinsicsCovariance& intrinsics,
+                      const Eigen::Matrix3d* t_rc, const Eigen::Matrix<double, 11, 3>* intrinsics_t_rc);
+
+// RMS over a grid of the image of the angle (arcsec) by which a pixel's ray is uncertain, from
+// the intrinsics' covariance alone (first-order propagation through model::unproject).
+double predicted_angular_error_arcsec(const model::Intrinsics& intrinsics, const IntrinsicsCovariance& covariance,
+                                      const CameraSpec& camera);
+
+}  // namespace goniocal::calib

@@ -1,0 +1,3 @@
+goniocal_add_gtest(solver_tests solver
+  SOURCES solve_test.cpp
+  LIBS goniocal_calib)
