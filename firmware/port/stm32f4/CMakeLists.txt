@@ -8,19 +8,27 @@ set(image goniocal-fw-stm32f4)
 add_executable(goniocal_fw_stm32f4
   startup.c
   main.c
+  port.c
   build_info.c
   bootloader.c
   clock.c
+  encoder.c
+  exposure.c
   gpio.c
   reset_cause.c
+  safety_inputs.c
+  step_timer.c
   timebase.c
-  usart.c)
+  trigger.c
+  unique_id.c
+  usart.c
+  watchdog.c)
+target_link_libraries(goniocal_fw_stm32f4 PRIVATE goniocal_fw_core goniocal_protocol)
 set_target_properties(goniocal_fw_stm32f4 PROPERTIES OUTPUT_NAME ${image} SUFFIX .elf
   LINK_DEPENDS ${port_dir}/stm32f405.ld)
 goniocal_warnings(goniocal_fw_stm32f4)
 target_compile_definitions(goniocal_fw_stm32f4 PRIVATE
-  GONIOCAL_FIRMWARE_VERSION="${PROJECT_VERSION}"
-  GONIOCAL_FIRMWARE_VERSION_NUMBER=${PROJECT_VERSION_MAJOR}*65536+${PROJECT_VERSION_MINOR}*256+${PROJECT_VERSION_PATCH})
+  GONIOCAL_FIRMWARE_VERSION="${PROJECT_VERSION}")
 target_link_options(goniocal_fw_stm32f4 PRIVATE
   -T${port_dir}/stm32f405.ld
   -Wl,-Map=${CMAKE_CURRENT_BINARY_DIR}/${image}.map

@@ -8,6 +8,7 @@
 #define BOARD_NAME "goniocal-f405"
 #define BOARD_ID 1u
 #define BOARD_MCU_DEV_ID 0x413u /* DBGMCU_IDCODE.DEV_ID of the STM32F405/407 */
+#define BOARD_MCU_NAME "STM32F405RG"
 
 #define BOARD_HSE_HZ 8000000u
 #define BOARD_HSI_HZ 16000000u
@@ -58,8 +59,8 @@ enum { PORT_A, PORT_B, PORT_C, PORT_D, PORT_E };
 #define BOARD_EXPOSURE_IN ((board_pin){PORT_E, 5}) /* TIM9_CH1, AF3 */
 #define BOARD_EXPOSURE_AF 3u
 
-/* Safety inputs on EXTI lines 8..14 of port D, all active low with pull-ups (a broken wire reads
- * as tripped). */
+/* Safety inputs on EXTI lines 8..14 of port D: normally-closed contacts to ground with pull-ups,
+ * so a high level means tripped, and so does a broken wire (see safety_inputs.c). */
 #define BOARD_SAFETY_PORT PORT_D
 #define BOARD_PSI_LIMIT_NEG_PIN 8u
 #define BOARD_PSI_LIMIT_POS_PIN 9u

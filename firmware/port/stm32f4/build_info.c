@@ -18,7 +18,7 @@ __attribute__((section(".build_info"), used)) const build_info_record build_info
     .image_crc32 = 0, /* stamped */
     .mcu_dev_id = BOARD_MCU_DEV_ID,
     .board_id = BOARD_ID,
-    .flags = 0,
+    .build_id32 = 0, /* stamped */
     .firmware_version = GONIOCAL_FIRMWARE_VERSION,
     .build_id = "unstamped",
     .board_name = BOARD_NAME,

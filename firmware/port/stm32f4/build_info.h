@@ -24,7 +24,7 @@ typedef struct {
   uint32_t image_crc32;         /* 0x10 stamped: CRC-32/IEEE of the .bin, see README.md */
   uint16_t mcu_dev_id;          /* 0x14 DBGMCU_IDCODE.DEV_ID the image is built for (0x413) */
   uint16_t board_id;            /* 0x16 */
-  uint32_t flags;               /* 0x18 reserved, 0 */
+  uint32_t build_id32;          /* 0x18 stamped: first 8 hex digits of the git commit, 0 if none */
   char firmware_version[BUILD_INFO_VERSION_LEN]; /* 0x1C NUL-padded, e.g. "0.1.0" */
   char build_id[BUILD_INFO_BUILD_ID_LEN];        /* 0x3C stamped: git describe, NUL-padded */
   char board_name[BUILD_INFO_BOARD_NAME_LEN];    /* 0x6C NUL-padded */

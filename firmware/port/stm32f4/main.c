@@ -1,19 +1,24 @@
-/* The image's entry: bring the board up, then run the firmware core forever. */
-#include "board.h"
+/* The image's entry: bring the board up, then run the firmware core forever
+ * (the sequence rig/firmware.h prescribes). */
 #include "clock.h"
+#include "port.h"
 #include "reset_cause.h"
+#include "rig/firmware.h"
+#include "step_timer.h"
 #include "timebase.h"
 #include "usart.h"
-
-static void echo_byte(uint8_t byte) { (void)usart_write(&byte, 1); }
+#include "watchdog.h"
 
 int main(void) {
-  reset_cause_capture();
+  reset_cause_capture(); /* before anything can reset again */
   clock_init();
+  watchdog_start();
   timebase_init(clock_get()->sysclk_hz);
-  usart_init(BOARD_HOST_BAUD, echo_byte);
+  const rig_port *port = stm32_port_init(rig_isr_serial_rx);
+  rig_firmware_init(port);
+  step_tick_start(port->step_tick_hz, rig_isr_step_tick);
   for (;;) {
+    rig_firmware_poll();
     usart_service();
-    __asm volatile("wfi");
   }
 }

@@ -16,6 +16,7 @@ void default_handler(void);
 /* Handlers live in the driver files; one whose driver is not linked falls back to the default. */
 #define HANDLER(name) void name(void) __attribute__((weak, alias("default_handler")))
 HANDLER(hard_fault_handler);
+HANDLER(bus_fault_handler);
 HANDLER(systick_handler);
 HANDLER(usart1_irq_handler);
 HANDLER(tim1_cc_irq_handler);
@@ -41,8 +42,8 @@ __attribute__((section(".isr_vector"), used)) const vector vector_table[VECTOR_C
     [0] = (vector)(uintptr_t)&_estack,
     [1] = reset_handler,
     [3] = hard_fault_handler,
-    [4] = hard_fault_handler, /* MemManage, BusFault and UsageFault are not enabled separately */
-    [5] = hard_fault_handler,
+    [4] = hard_fault_handler, /* MemManage and UsageFault are not enabled separately */
+    [5] = bus_fault_handler,  /* enabled by the unique-id probe, see unique_id.c */
     [6] = hard_fault_handler,
     [15] = systick_handler,
     IRQ_VECTOR(IRQ_USART1) = usart1_irq_handler,

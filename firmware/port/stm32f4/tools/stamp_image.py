@@ -19,6 +19,7 @@ MAGIC = 0x4C414347  # "GCAL"
 RECORD_VERSION = 1
 OFF_IMAGE_SIZE = 0x0C
 OFF_IMAGE_CRC = 0x10
+OFF_BUILD_ID32 = 0x18
 OFF_BUILD_ID = 0x3C
 BUILD_ID_LEN = 48
 OFF_RECORD_CRC = 0x7C
@@ -28,14 +29,21 @@ def fail(message):
     sys.exit(f"stamp_image.py: {message}")
 
 
-def git_build_id(source_dir):
+def git(source_dir, *args):
     try:
-        out = subprocess.run(
-            ["git", "-C", source_dir, "describe", "--always", "--dirty", "--abbrev=12"],
-            capture_output=True, text=True, check=True, timeout=30)
-        return out.stdout.strip() or "unknown"
+        out = subprocess.run(["git", "-C", source_dir, *args],
+                             capture_output=True, text=True, check=True, timeout=30)
+        return out.stdout.strip()
     except (OSError, subprocess.SubprocessError):
-        return "unknown"
+        return ""
+
+
+def git_build_id(source_dir):
+    """(text, number): the abbreviated commit, "-dirty" when the tree has changes, and the commit's
+    first 32 bits. Tags are left out so the text fits the 16-byte build-id field of IDENTIFY."""
+    text = git(source_dir, "describe", "--always", "--dirty", "--abbrev=9", "--exclude=*") or "unknown"
+    commit = git(source_dir, "rev-parse", "HEAD")
+    return text, int(commit[:8], 16) if len(commit) >= 8 else 0
 
 
 def image_crc(image):
@@ -47,7 +55,7 @@ def image_crc(image):
     return zlib.crc32(patched) & 0xFFFFFFFF
 
 
-def stamp(image, build_id):
+def stamp(image, build_id, build_id32):
     if len(image) < RECORD_OFFSET + RECORD_SIZE:
         fail(f"image is {len(image)} bytes, too short to hold the version record")
     record = bytearray(image[RECORD_OFFSET:RECORD_OFFSET + RECORD_SIZE])
@@ -57,6 +65,7 @@ def stamp(image, build_id):
              f"(magic 0x{magic:08x}, version {version}, size {size})")
     encoded_id = build_id.encode("ascii", "replace")[:BUILD_ID_LEN - 1]
     struct.pack_into("<I", record, OFF_IMAGE_SIZE, len(image))
+    struct.pack_into("<I", record, OFF_BUILD_ID32, build_id32)
     record[OFF_BUILD_ID:OFF_BUILD_ID + BUILD_ID_LEN] = encoded_id.ljust(BUILD_ID_LEN, b"\0")
     stamped = bytearray(image)
     stamped[RECORD_OFFSET:RECORD_OFFSET + RECORD_SIZE] = record
@@ -85,7 +94,7 @@ def main():
         objcopy(args.objcopy, "-O", "binary", args.elf, raw_bin)
         with open(raw_bin, "rb") as f:
             image = f.read()
-        record = stamp(image, git_build_id(args.source_dir))
+        record = stamp(image, *git_build_id(args.source_dir))
         record_file = os.path.join(tmp, "record.bin")
         with open(record_file, "wb") as f:
             f.write(record)

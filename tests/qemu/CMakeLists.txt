@@ -1,0 +1,30 @@
+# qemu.*: the STM32F4 firmware image (built by firmware/port/stm32f4/from_host.cmake) boots in
+# qemu-system-arm -M netduinoplus2 and the host talks to it over the emulated USART1 with the real
+# protocol. Skipped when the cross compiler or QEMU is missing.
+get_property(stm32_elf GLOBAL PROPERTY GONIOCAL_STM32F4_ELF)
+get_property(stm32_bin GLOBAL PROPERTY GONIOCAL_STM32F4_BIN)
+find_program(GONIOCAL_QEMU_SYSTEM_ARM qemu-system-arm)
+find_package(Python3 COMPONENTS Interpreter)
+if(NOT stm32_elf OR NOT GONIOCAL_QEMU_SYSTEM_ARM OR NOT Python3_Interpreter_FOUND)
+  message(STATUS "qemu tests skipped (needs arm-none-eabi-gcc, qemu-system-arm and python3)")
+  return()
+endif()
+
+# A C client on goniocal_protocol that checks IDENTIFY/GET_STATUS against the image's record.
+add_executable(qemu_rig_probe rig_probe.c)
+goniocal_warnings(qemu_rig_probe)
+target_include_directories(qemu_rig_probe PRIVATE ${PROJECT_SOURCE_DIR}/firmware/port/stm32f4)
+target_link_libraries(qemu_rig_probe PRIVATE goniocal_protocol)
+# Building the probe also brings the image up to date, so `ctest` after a build sees both.
+add_dependencies(qemu_rig_probe goniocal_fw_stm32f4_image)
+
+set(run_qemu ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/run_qemu.py
+    --qemu ${GONIOCAL_QEMU_SYSTEM_ARM} --elf ${stm32_elf} --timeout 60 --)
+
+goniocal_add_script_test(identify_status qemu
+  COMMAND ${run_qemu} $<TARGET_FILE:qemu_rig_probe> --port {port} --image ${stm32_bin}
+  TIMEOUT 90)
+goniocal_add_script_test(resync_after_garbage qemu
+  COMMAND ${run_qemu} $<TARGET_FILE:qemu_rig_probe> --port {port} --image ${stm32_bin}
+          --garbage 3000
+  TIMEOUT 90)

@@ -1,0 +1,247 @@
+/* qemu_rig_probe: talks to a firmware image booted in QEMU over TCP (QEMU's socket chardev on
+ * USART1) with the real protocol library, and checks IDENTIFY and GET_STATUS against the image's
+ * own version record.
+ *
+ *   qemu_rig_probe --port N --image image.bin [--garbage BYTES] [--timeout-ms MS]
+ *
+ * --garbage sends that many pseudo-random bytes once the session is up (bytes sent while the
+ * guest still boots are dropped by the USART, as on the chip), so the firmware must resynchronise
+ * before it can answer. Exit 0 when every check passes, 1 with a message naming the failed check. */
+#define _POSIX_C_SOURCE 200809L
+#include <arpa/inet.h>
+#include <errno.h>
+#include <netinet/in.h>
+#include <poll.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/socket.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "build_info.h"
+#include "goniocal/protocol/link.h"
+#include "goniocal/protocol/messages.h"
+
+enum { WINDOW = 4, REPLY_FLAG = 0x80 };
+
+typedef struct {
+  int fd;
+  gp_link link;
+  gp_tx_slot slots[WINDOW];
+  uint8_t awaited_type; /* reply type we wait for, 0 = none */
+  uint8_t reply[GP_MAX_PAYLOAD];
+  size_t reply_len;
+  int reply_ready;
+} probe;
+
+static void fail(const char *format, ...) {
+  va_list args;
+  va_start(args, format);
+  fputs("qemu_rig_probe: ", stderr);
+  vfprintf(stderr, format, args);
+  fputc('\n', stderr);
+  va_end(args);
+  exit(1);
+}
+
+static uint32_t now_ms(void) {
+  struct timespec ts;
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return (uint32_t)((uint64_t)ts.tv_sec * 1000u + (uint64_t)ts.tv_nsec / 1000000u);
+}
+
+static void send_all(int fd, const uint8_t *bytes, size_t len) {
+  while (len > 0) {
+    ssize_t sent = send(fd, bytes, len, MSG_NOSIGNAL);
+    if (sent < 0 && errno == EINTR) continue;
+    if (sent <= 0) fail("sending to QEMU failed: %s", strerror(errno));
+    bytes += sent;
+    len -= (size_t)sent;
+  }
+}
+
+static void on_tx(void *user, const uint8_t *bytes, size_t len) {
+  send_all(((probe *)user)->fd, bytes, len);
+}
+
+static void on_deliver(void *user, uint8_t type, uint8_t seq, const uint8_t *payload, size_t len) {
+  (void)seq;
+  probe *p = user;
+  if (type != p->awaited_type) return; /* events and stray replies are not what this test asks */
+  memcpy(p->reply, payload, len);
+  p->reply_len = len;
+  p->reply_ready = 1;
+}
+
+/* Runs the link until cond(p) holds or the deadline passes. */
+static void run_until(probe *p, int (*cond)(const probe *), uint32_t deadline, const char *what) {
+  while (!cond(p)) {
+    const uint32_t now = now_ms();
+    if ((int32_t)(deadline - now) <= 0) fail("timed out waiting for %s", what);
+    if (gp_link_get_state(&p->link) == GP_LINK_FAILED) fail("link failed while waiting for %s", what);
+    struct pollfd pfd = {p->fd, POLLIN, 0};
+    int ready = poll(&pfd, 1, 10);
+    if (ready < 0 && errno != EINTR) fail("poll: %s", strerror(errno));
+    if (ready > 0) {
+      uint8_t buffer[512];
+      ssize_t got = recv(p->fd, buffer, sizeof buffer, 0);
+      if (got == 0) fail("QEMU closed the connection while waiting for %s", what);
+      if (got < 0 && errno != EINTR) fail("recv: %s", strerror(errno));
+      if (got > 0) gp_link_receive(&p->link, buffer, (size_t)got, now_ms());
+    }
+    gp_link_poll(&p->link, now_ms());
+  }
+}
+
+static int link_up(const probe *p) { return gp_link_get_state(&p->link) == GP_LINK_UP; }
+static int reply_ready(const probe *p) { return p->reply_ready; }
+
+static void request(probe *p, uint8_t type, const gp_layout *body_layout, void *body,
+                    uint32_t deadline) {
+  p->awaited_type = (uint8_t)(type | REPLY_FLAG);
+  p->reply_ready = 0;
+  uint8_t seq = 0;
+  if (gp_link_send(&p->link, type, NULL, 0, now_ms(), &seq) != GP_SEND_OK) {
+    fail("could not send %s", gp_message_name(type));
+  }
+  run_until(p, reply_ready, deadline, gp_message_name(p->awaited_type));
+  gp_response_header header;
+  if (gp_decode_response(p->reply, p->reply_len, &header, body_layout, body) != GP_STATUS_OK) {
+    fail("%s: reply of %zu bytes does not decode", gp_message_name(type), p->reply_len);
+  }
+  if (header.status != GP_STATUS_OK) {
+    fail("%s answered status %s", gp_message_name(type), gp_status_name(header.status));
+  }
+  if (header.request_seq != seq) {
+    fail("%s reply answers seq %u, the request was seq %u", gp_message_name(type),
+         header.request_seq, seq);
+  }
+}
+
+/* Text fields of IDENTIFY are 16 bytes, NUL-padded, with no NUL when full. */
+static void expect_text(const char *field, const char *got, size_t got_size, const char *want) {
+  char got_text[GP_TEXT_FIELD_SIZE + 1] = {0};
+  memcpy(got_text, got, got_size < GP_TEXT_FIELD_SIZE ? got_size : GP_TEXT_FIELD_SIZE);
+  if (strncmp(got_text, want, GP_TEXT_FIELD_SIZE) != 0) {
+    fail("IDENTIFY %s is \"%s\", the image's version record says \"%s\"", field, got_text, want);
+  }
+}
+
+static build_info_record read_record(const char *image_path) {
+  FILE *file = fopen(image_path, "rb");
+  if (!file) fail("cannot open image %s: %s", image_path, strerror(errno));
+  build_info_record record;
+  const int ok = fseek(file, BUILD_INFO_OFFSET, SEEK_SET) == 0 &&
+                 fread(&record, sizeof record, 1, file) == 1; /* both little-endian */
+  fclose(file);
+  if (!ok || record.magic != BUILD_INFO_MAGIC) {
+    fail("%s has no version record at offset 0x%x", image_path, BUILD_INFO_OFFSET);
+  }
+  return record;
+}
+
+static int connect_to(int port) {
+  int fd = socket(AF_INET, SOCK_STREAM, 0);
+  if (fd < 0) fail("socket: %s", strerror(errno));
+  struct sockaddr_in address = {0};
+  address.sin_family = AF_INET;
+  address.sin_port = htons((uint16_t)port);
+  address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  if (connect(fd, (struct sockaddr *)&address, sizeof address) != 0) {
+    fail("cannot connect to QEMU at 127.0.0.1:%d: %s", port, strerror(errno));
+  }
+  return fd;
+}
+
+static void send_garbage(int fd, long count) {
+  uint32_t state = 0x2545F491u;
+  uint8_t chunk[64];
+  for (long sent = 0; sent < count;) {
+    size_t n = 0;
+    for (; n < sizeof chunk && sent < count; ++n, ++sent) {
+      state ^= state << 13; /* xorshift32: deterministic, includes 0x00 delimiters */
+      state ^= state >> 17;
+      state ^= state << 5;
+      chunk[n] = (uint8_t)state;
+    }
+    send_all(fd, chunk, n);
+  }
+}
+
+int main(int argc, char **argv) {
+  int port = 0;
+  const char *image = NULL;
+  long garbage = 0;
+  long timeout_ms = 20000;
+  for (int i = 1; i + 1 < argc; i += 2) {
+    if (strcmp(argv[i], "--port") == 0) port = atoi(argv[i + 1]);
+    else if (strcmp(argv[i], "--image") == 0) image = argv[i + 1];
+    else if (strcmp(argv[i], "--garbage") == 0) garbage = atol(argv[i + 1]);
+    else if (strcmp(argv[i], "--timeout-ms") == 0) timeout_ms = atol(argv[i + 1]);
+    else fail("unknown option %s", argv[i]);
+  }
+  if (port <= 0 || port > 65535 || !image) {
+    fail("usage: qemu_rig_probe --port N --image image.bin [--garbage BYTES] [--timeout-ms MS]");
+  }
+  const build_info_record record = read_record(image);
+  const uint32_t deadline = now_ms() + (uint32_t)timeout_ms;
+
+  probe p;
+  memset(&p, 0, sizeof p);
+  p.fd = connect_to(port);
+  gp_link_config config;
+  memset(&config, 0, sizeof config); /* defaults: RTO, retransmits; the host never holds */
+  config.tx = on_tx;
+  config.deliver = on_deliver;
+  config.user = &p;
+  config.tx_slots = p.slots;
+  config.tx_slot_count = WINDOW;
+  gp_link_init(&p.link, &config);
+  gp_link_connect(&p.link, now_ms() ^ (uint32_t)getpid(), now_ms());
+  run_until(&p, link_up, deadline, "the link to come up (LINK_RESET_ACK)");
+  send_garbage(p.fd, garbage);
+
+  gp_identify_reply identify;
+  request(&p, GP_MSG_IDENTIFY, &gp_identify_reply_layout, &identify, deadline);
+  if (identify.protocol_major != GP_PROTOCOL_VERSION_MAJOR) {
+    fail("IDENTIFY protocol %u.%u, this host speaks %u", identify.protocol_major,
+         identify.protocol_minor, GP_PROTOCOL_VERSION_MAJOR);
+  }
+  if (identify.message_table_hash != gp_message_table_hash()) {
+    fail("IDENTIFY message table hash 0x%08x differs from the host's 0x%08x",
+         identify.message_table_hash, gp_message_table_hash());
+  }
+  if (identify.axis_count != GP_AXIS_COUNT) fail("IDENTIFY axis_count %u", identify.axis_count);
+  expect_text("firmware_version", identify.firmware_version, sizeof identify.firmware_version,
+              record.firmware_version);
+  expect_text("build_id", identify.build_id, sizeof identify.build_id, record.build_id);
+  expect_text("board_name", identify.board_name, sizeof identify.board_name, record.board_name);
+
+  gp_status_reply status;
+  request(&p, GP_MSG_GET_STATUS, &gp_status_reply_layout, &status, deadline);
+  if (status.state != GP_STATE_UNHOMED) {
+    fail("GET_STATUS state %s right after boot, expected %s (fault %s)",
+         gp_state_name(status.state), gp_state_name(GP_STATE_UNHOMED),
+         gp_fault_name(status.fault_cause));
+  }
+  for (unsigned axis = 0; axis < GP_AXIS_COUNT; ++axis) {
+    if (status.axis_flags[axis] & GP_AXIS_HOMED) fail("axis %u reports homed after boot", axis);
+  }
+  if (status.uptime_ticks == 0) fail("GET_STATUS uptime is 0: the MCU clock does not run");
+  if (garbage > 0 && status.framing_errors + status.crc_errors == 0) {
+    fail("sent %ld garbage bytes but the MCU counted no framing or CRC error", garbage);
+  }
+
+  printf("identify: protocol %u.%u, firmware %.16s, build %.16s, board %.16s, tick %u Hz, "
+         "table 0x%08x\n",
+         identify.protocol_major, identify.protocol_minor, identify.firmware_version,
+         identify.build_id, identify.board_name, identify.tick_hz, identify.message_table_hash);
+  printf("status: state %s, uptime %llu ticks, crc errors %u, framing errors %u, "
+         "duplicates %u (host retransmissions while the MCU was busy)\n",
+         gp_state_name(status.state), (unsigned long long)status.uptime_ticks, status.crc_errors,
+         status.framing_errors, status.duplicates);
+  close(p.fd);
+  return 0;
+}
