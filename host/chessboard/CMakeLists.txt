@@ -2,6 +2,10 @@
 add_library(goniocal_chessboard STATIC
   pattern.cpp
   render.cpp
+  bars.cpp
+  corner_response.cpp
+  refine.cpp
+  detect.cpp
 )
 target_include_directories(goniocal_chessboard PUBLIC ${PROJECT_SOURCE_DIR}/host)
 target_include_directories(goniocal_chessboard SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})

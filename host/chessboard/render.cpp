@@ -67,6 +67,74 @@ bool board_box(const BoardView& view, double x0, double y0, double x1, double y1
   return true;
 }
 
+// Area of the convex polygon `poly` inside the axis-aligned square [x0, x0+1] x [y0, y0+1]
+// (Sutherland-Hodgman clipping against the square's four sides, then the shoelace formula).
+double clipped_area(const std::vector<cv::Point2d>& poly, double x0, double y0) {
+  std::vector<cv::Point2d> cur = poly, next;
+  for (int side = 0; side < 4; ++side) {
+    next.clear();
+    auto inside = [&](cv::Point2d p) {
+      switch (side) {
+        case 0: return p.x >= x0;
+        case 1: return p.x <= x0 + 1;
+        case 2: return p.y >= y0;
+        default: return p.y <= y0 + 1;
+      }
+    };
+    auto cross = [&](cv::Point2d a, cv::Point2d b) {
+      double t = side == 0 ? (x0 - a.x) / (b.x - a.x)
+               : side == 1 ? (x0 + 1 - a.x) / (b.x - a.x)
+               : side == 2 ? (y0 - a.y) / (b.y - a.y)
+                           : (y0 + 1 - a.y) / (b.y - a.y);
+      return a + (b - a) * t;
+    };
+    for (std::size_t i = 0; i < cur.size(); ++i) {
+      cv::Point2d a = cur[i], b = cur[(i + 1) % cur.size()];
+      bool ia = inside(a), ib = inside(b);
+      if (ia) next.push_back(a);
+      if (ia != ib) next.push_back(cross(a, b));
+    }
+    cur.swap(next);
+    if (cur.size() < 3) return 0;
+  }
+  double area = 0;
+  for (std::size_t i = 0; i < cur.size(); ++i) {
+    const cv::Point2d &a = cur[i], &b = cur[(i + 1) % cur.size()];
+    area += a.x * b.y - b.x * a.y;
+  }
+  return std::abs(area) / 2;
+}
+
+// A board under a homography has straight edges in the image too: its polygons are mapped once
+// and every edge pixel's coverage is computed exactly by clipping. Empty when the view is not
+// a homography or a polygon does not lie wholly in front of the camera.
+struct ImagePolygons {
+  std::vector<std::vector<cv::Point2d>> ink;
+  std::vector<cv::Point2d> paper;
+  bool exact = false;
+};
+
+ImagePolygons image_polygons(const SceneBoard& board) {
+  ImagePolygons out;
+  if (dynamic_cast<const HomographyView*>(board.view.get()) == nullptr) return out;
+  auto map = [&](const std::vector<cv::Point2d>& in, std::vector<cv::Point2d>& result) {
+    for (const cv::Point2d& v : in) {
+      cv::Point2d p;
+      if (!board.view->board_to_pixel(v, p)) return false;
+      result.push_back(p);
+    }
+    return true;
+  };
+  for (const Polygon& poly : board.shape.ink) {
+    out.ink.emplace_back();
+    if (!map(poly.vertices, out.ink.back())) return {};
+  }
+  const cv::Rect2d& r = board.shape.paper;
+  if (!map({r.tl(), {r.x + r.width, r.y}, r.br(), {r.x, r.y + r.height}}, out.paper)) return {};
+  out.exact = true;
+  return out;
+}
+
 // What one board paints over one point: nothing (-1), paper (0) or ink (1).
 int paint_at(const SceneBoard& board, cv::Point2d pixel) {
   cv::Point2d b;
@@ -172,7 +240,13 @@ cv::Mat render_scene_exact(cv::Size size, const std::vector<SceneBoard>& boards,
                            const RenderStyle& style) {
   cv::Mat image(size, CV_64F, cv::Scalar(style.background));
   std::vector<std::vector<Segment>> edges;
-  for (const SceneBoard& b : boards) edges.push_back(edges_of(b));
+  std::vector<ImagePolygons> polygons;
+  bool all_exact = true;
+  for (const SceneBoard& b : boards) {
+    edges.push_back(edges_of(b));
+    polygons.push_back(image_polygons(b));
+    all_exact &= polygons.back().exact;
+  }
   const int n = std::max(1, style.supersampling);
 
   for (int ty = 0; ty < size.height; ty += kTile) {
@@ -221,6 +295,20 @@ cv::Mat render_scene_exact(cv::Size size, const std::vector<SceneBoard>& boards,
           }
           if (pixel_uniform) {
             row[x] = value_at(present, {double(x), double(y)}, style);
+            continue;
+          }
+          if (all_exact) {
+            // Paint the boards in order with their exact ink and paper coverages.
+            double v = style.background;
+            for (std::size_t i = 0; i < boards.size(); ++i) {
+              double ink = 0;
+              for (const auto& poly : polygons[i].ink) ink += clipped_area(poly, x - 0.5, y - 0.5);
+              double paper = boards[i].paper ? clipped_area(polygons[i].paper, x - 0.5, y - 0.5) : ink;
+              ink = std::min(ink, 1.0);
+              paper = std::clamp(paper, ink, 1.0);
+              v = v * (1 - paper) + style.white * (paper - ink) + style.black * ink;
+            }
+            row[x] = v;
             continue;
           }
           double sum = 0;

@@ -1,0 +1,1 @@
+goniocal_add_gtest(chessboard_detect_test chessboard SOURCES detect_test.cpp LIBS goniocal_chessboard)
