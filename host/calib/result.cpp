@@ -123,6 +123,13 @@ std::string result_to_json(const CalibrationResult& r) {
   } else {
     j["cross_validation"] = nullptr;
   }
+  j["per_point_fits"] = json::array();
+  for (const auto& f : r.per_point_fits) {
+    j["per_point_fits"].push_back({{"point", f.point},
+                                   {"distance_m", f.distance_m},
+                                   {"intrinsics", intrinsics_json(f.intrinsics)},
+                                   {"std", intrinsics_json(f.std)}});
+  }
   j["source"] = r.source;
   return j.dump(2) + "\n";
 }
@@ -216,6 +223,16 @@ CalibrationResult result_from_json(std::string_view text, const std::string& whe
       out.mean = intrinsics_from(member(cv, "mean", where), where, "cross_validation.mean");
       out.std_dev = intrinsics_from(member(cv, "std", where), where, "cross_validation.std");
       r.cross_validation = out;
+    }
+    if (j.contains("per_point_fits")) {
+      for (const auto& f : j["per_point_fits"]) {
+        PointFit fit;
+        fit.point = member(f, "point", where).get<std::string>();
+        fit.distance_m = number(member(f, "distance_m", where), where, "per_point_fits.distance_m");
+        fit.intrinsics = intrinsics_from(member(f, "intrinsics", where), where, "per_point_fits.intrinsics");
+        fit.std = intrinsics_from(member(f, "std", where), where, "per_point_fits.std");
+        r.per_point_fits.push_back(fit);
+      }
     }
     if (j.contains("source")) r.source = j["source"].get<std::string>();
   } catch (const json::exception& e) {

@@ -16,7 +16,7 @@
 // n_observations, n_rejected, warnings[], correlation{names, matrix}, camera{width, height,
 // pixel_pitch_um, focal_mm}, solver{iterations, final_cost, converged, seconds}, residuals[{point,
 // psi_deg, phi_deg, u, v, du, dv, rejected}] (du = predicted - observed), cross_validation (or null),
-// source, goniocal_version.
+// per_point_fits [{point, distance_m, intrinsics, std}], source.
 #pragma once
 
 #include <Eigen/Core>
@@ -68,6 +68,15 @@ struct CrossValidation {
   model::Intrinsics mean{}, std_dev{};
 };
 
+// The published model fitted to one reference point alone: with points at several distances this
+// shows the focal length drifting with distance when t_RC is ignored.
+struct PointFit {
+  std::string point;
+  double distance_m = 0;
+  model::Intrinsics intrinsics{};
+  model::Intrinsics std{};
+};
+
 struct SolverStats {
   int iterations = 0;
   double final_cost = 0;
@@ -95,6 +104,7 @@ struct CalibrationResult {
   SolverStats solver;
   std::vector<ObservationResidual> residuals;
   std::optional<CrossValidation> cross_validation;
+  std::vector<PointFit> per_point_fits;  // paper model per point, for multi-distance sets
   std::string source;
 };
 

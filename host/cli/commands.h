@@ -13,5 +13,6 @@ namespace goniocal::cli {
 // Add yours here and call it from main.cpp.
 void add_version_command(CLI::App& app, int& exit_code);
 void add_chessboard_commands(CLI::App& app, int& exit_code);  // pattern, chessboard detect/calibrate
+void add_solve_commands(CLI::App& app, int& exit_code);  // solve, simulate, report, compare
 
 }  // namespace goniocal::cli

@@ -1,0 +1,140 @@
+#include "calib/validation.h"
+
+#include <Eigen/SVD>
+#include <algorithm>
+#include <cmath>
+#include <map>
+
+#include "io/error.h"
+
+namespace goniocal::calib {
+namespace {
+
+constexpr double kRadToArcsec = 180.0 / M_PI * 3600.0;
+
+// Index of each angle among the sorted distinct values (to 1e-6 degree) of that axis.
+std::vector<int> grid_indices(const std::vector<double>& angles) {
+  std::vector<long long> keys;
+  for (double a : angles) keys.push_back(std::llround(a * 1e6));
+  std::vector<long long> distinct = keys;
+  std::sort(distinct.begin(), distinct.end());
+  distinct.erase(std::unique(distinct.begin(), distinct.end()), distinct.end());
+  std::vector<int> out;
+  for (long long k : keys)
+    out.push_back(static_cast<int>(std::lower_bound(distinct.begin(), distinct.end(), k) - distinct.begin()));
+  return out;
+}
+
+double per_coordinate_rms(const CalibrationResult& r) { return std::sqrt((r.rms_u_px * r.rms_u_px + r.rms_v_px * r.rms_v_px) / 2); }
+
+}  // namespace
+
+CrossValidation cross_validate(const ObservationSet& set, const CameraSpec& camera, const SolveOptions& options) {
+  std::vector<double> psis, phis;
+  for (const auto& o : set.observations) psis.push_back(o.psi_deg), phis.push_back(o.phi_deg);
+  const auto psi_index = grid_indices(psis), phi_index = grid_indices(phis);
+  const char* names[4] = {"psi even, phi even", "psi even, phi odd", "psi odd, phi even", "psi odd, phi odd"};
+  std::vector<ObservationSet> groups(4), others(4);
+  for (size_t i = 0; i < set.observations.size(); ++i) {
+    const int g = 2 * (psi_index[i] % 2) + (phi_index[i] % 2);
+    for (int k = 0; k < 4; ++k) (k == g ? groups : others)[static_cast<size_t>(k)].observations.push_back(set.observations[i]);
+  }
+  SolveOptions fast = options;
+  fast.compute_covariance = false;
+  CrossValidation cv;
+  for (size_t k = 0; k < 4; ++k) {
+    groups[k].source = set.source + " (" + names[k] + ")";
+    others[k].source = set.source + " (all but " + names[k] + ")";
+    CrossValidationGroup group;
+    group.name = names[k];
+    group.n_observations = groups[k].observations.size();
+    const CalibrationResult own = solve_rotary(groups[k], camera, fast);
+    group.intrinsics = own.intrinsics;
+    group.rms_px = per_coordinate_rms(own);
+    const CalibrationResult rest = solve_rotary(others[k], camera, fast);
+    double sum_px = 0, sum_angle = 0;
+    size_t n = 0;
+    for (const auto& o : groups[k].observations) {
+      double uv[2];
+      if (!predict_observation(rest, o, uv)) continue;
+      const double du = uv[0] - o.u, dv = uv[1] - o.v;
+      sum_px += du * du + dv * dv;
+      sum_angle += std::pow(du / rest.intrinsics[model::ax], 2) + std::pow(dv / rest.intrinsics[model::ay], 2);
+      ++n;
+    }
+    if (n == 0) throw Error(ErrorKind::solve_failed, groups[k].source + ": no observation could be predicted");
+    group.heldout_rms_px = std::sqrt(sum_px / (2.0 * static_cast<double>(n)));
+    group.heldout_rms_arcsec = std::sqrt(sum_angle / (2.0 * static_cast<double>(n))) * kRadToArcsec;
+    cv.groups.push_back(group);
+  }
+  for (size_t p = 0; p < static_cast<size_t>(model::kIntrinsicCount); ++p) {
+    double mean = 0, var = 0;
+    for (const auto& g : cv.groups) mean += g.intrinsics[p] / 4.0;
+    for (const auto& g : cv.groups) var += (g.intrinsics[p] - mean) * (g.intrinsics[p] - mean) / 3.0;
+    cv.mean[p] = mean;
+    cv.std_dev[p] = std::sqrt(var);
+  }
+  return cv;
+}
+
+std::vector<PointFit> per_point_paper_fits(const ObservationSet& set, const CameraSpec& camera,
+                                           const SolveOptions& options) {
+  std::vector<PointFit> fits;
+  if (options.distances.size() < 2) return fits;
+  SolveOptions paper = options;
+  paper.model = ModelKind::paper;
+  paper.distances.clear();
+  for (const auto& prior : options.distances) {
+    ObservationSet one;
+    one.source = set.source + " (point " + prior.point + ")";
+    for (const auto& o : set.observations)
+      if (o.point == prior.point) one.observations.push_back(o);
+    if (one.observations.empty()) continue;
+    const CalibrationResult r = solve_rotary(one, camera, paper);
+    fits.push_back(PointFit{prior.point, prior.metres, r.intrinsics, r.std});
+  }
+  return fits;
+}
+
+ProjectionComparison compare_by_projection(const CalibrationResult& a, const CalibrationResult& b) {
+  double umin = 0, umax = a.camera.width - 1.0, vmin = 0, vmax = a.camera.height - 1.0;
+  if (!a.residuals.empty()) {
+    umin = vmin = 1e300, umax = vmax = -1e300;
+    for (const auto& o : a.residuals)
+      umin = std::min(umin, o.u), umax = std::max(umax, o.u), vmin = std::min(vmin, o.v), vmax = std::max(vmax, o.v);
+  }
+  std::vector<Eigen::Vector2d> pixels;
+  std::vector<Eigen::Vector3d> rays_a, rays_b;
+  const int n = 41;
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j) {
+      const Eigen::Vector2d p(umin + (umax - umin) * i / (n - 1.0), vmin + (vmax - vmin) * j / (n - 1.0));
+      Eigen::Vector3d ra, rb;
+      if (!model::unproject(a.intrinsics, p.x(), p.y(), &ra) || !model::unproject(b.intrinsics, p.x(), p.y(), &rb)) continue;
+      pixels.push_back(p), rays_a.push_back(ra), rays_b.push_back(rb);
+    }
+  if (pixels.size() < 10) throw Error(ErrorKind::solve_failed, "compare: the models cannot be inverted over the field");
+  // Kabsch: the rotation Q minimising sum |Q ra - rb|^2.
+  Eigen::Matrix3d h = Eigen::Matrix3d::Zero();
+  for (size_t k = 0; k < pixels.size(); ++k) h += rays_a[k] * rays_b[k].transpose();
+  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(h, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Eigen::Matrix3d d = Eigen::Matrix3d::Identity();
+  d(2, 2) = (svd.matrixV() * svd.matrixU().transpose()).determinant() < 0 ? -1 : 1;
+  ProjectionComparison out;
+  out.rotation = svd.matrixV() * d * svd.matrixU().transpose();
+  out.rotation_arcsec = std::acos(std::clamp((out.rotation.trace() - 1) / 2, -1.0, 1.0)) * kRadToArcsec;
+  double sum = 0;
+  for (size_t k = 0; k < pixels.size(); ++k) {
+    const Eigen::Vector3d r = out.rotation * rays_a[k];
+    double uv[2];
+    if (!model::project(b.intrinsics.data(), r.data(), uv)) continue;
+    const double e = std::hypot(uv[0] - pixels[k].x(), uv[1] - pixels[k].y());
+    sum += e * e;
+    out.max_px = std::max(out.max_px, e);
+    ++out.n_samples;
+  }
+  out.rms_px = std::sqrt(sum / static_cast<double>(std::max<size_t>(out.n_samples, 1)));
+  return out;
+}
+
+}  // namespace goniocal::calib

@@ -1,0 +1,226 @@
+// `goniocal solve | simulate | report | compare`: the rotary-table calibration front end (issue 4).
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <iostream>
+#include <sstream>
+
+#include "calib/rotary_solver.h"
+#include "calib/simulate.h"
+#include "calib/validation.h"
+#include "cli/commands.h"
+#include "io/atomic_file.h"
+#include "io/error.h"
+#include "report/report.h"
+
+namespace goniocal::cli {
+namespace {
+
+calib::CameraSpec parse_camera(const std::string& size, double pitch_um, double focal_mm) {
+  calib::CameraSpec camera;
+  char x = 0;
+  std::istringstream in(size);
+  if (!(in >> camera.width >> x >> camera.height) || x != 'x' || !in.eof() || camera.width <= 0 || camera.height <= 0)
+    throw Error(ErrorKind::usage, "--image-size '" + size + "': expected WxH, e.g. 2048x2048");
+  if (!(pitch_um > 0) || !(focal_mm > 0)) throw Error(ErrorKind::usage, "--pixel-pitch-um and --focal-mm must be positive");
+  camera.pixel_pitch_um = pitch_um;
+  camera.focal_mm = focal_mm;
+  return camera;
+}
+
+std::vector<double> parse_numbers(const std::string& text, char separator, size_t count, const std::string& option) {
+  std::vector<double> values;
+  std::string item;
+  std::istringstream in(text);
+  while (std::getline(in, item, separator)) {
+    try {
+      size_t used = 0;
+      values.push_back(std::stod(item, &used));
+      if (used != item.size()) throw std::invalid_argument(item);
+    } catch (const std::logic_error&) {
+      throw Error(ErrorKind::usage, option + " '" + text + "': '" + item + "' is not a number");
+    }
+  }
+  if (values.size() != count) throw Error(ErrorKind::usage, option + " '" + text + "': expected " + std::to_string(count) + " numbers");
+  return values;
+}
+
+calib::AngleGrid parse_grid(const std::string& text, const std::string& option) {
+  const auto v = parse_numbers(text, ':', 3, option);
+  return calib::AngleGrid{v[0], v[1], v[2]};
+}
+
+void print_summary(const calib::CalibrationResult& r) {
+  std::printf("model %s: %zu observations, %zu rejected, RMS u %.4f v %.4f px (%.2f arcsec)\n", r.model.c_str(),
+              r.n_observations, r.n_rejected, r.rms_u_px, r.rms_v_px, r.angular_rms_arcsec);
+  for (int i = 0; i < model::kIntrinsicCount; ++i) {
+    const auto k = static_cast<size_t>(i);
+    std::printf("  %-3s %16.9g  +- %.3g\n", std::string(model::kIntrinsicNames[k]).c_str(), r.intrinsics[k], r.std[k]);
+  }
+  if (r.t_rc_mm) std::printf("  t_RC [mm] %.3f %.3f %.3f\n", r.t_rc_mm->x(), r.t_rc_mm->y(), r.t_rc_mm->z());
+  for (const auto& w : r.warnings) std::printf("warning: %s\n", w.c_str());
+}
+
+void add_solve(CLI::App& app, int& exit_code) {
+  auto* cmd = app.add_subcommand("solve", "Calibrate from rotary-table observations (CSV or run directory)");
+  struct Args {
+    std::string input, output, size, model = "paper", export_opencv, export_mrcal;
+    double pitch = 0, focal = 0;
+    std::vector<std::string> distances;
+    bool robust = false, cross_validate = false, json = false, hold_b1 = false;
+  };
+  auto args = std::make_shared<Args>();
+  cmd->add_option("observations", args->input, "observations CSV (point,psi_deg,phi_deg,u,v) or a run directory")->required();
+  cmd->add_option("-o,--output", args->output, "RESULT.json to write")->required();
+  cmd->add_option("--image-size", args->size, "WxH in pixels")->required();
+  cmd->add_option("--pixel-pitch-um", args->pitch, "pixel pitch in micrometres")->required();
+  cmd->add_option("--focal-mm", args->focal, "nominal lens focal length in mm (initial value)")->required();
+  cmd->add_option("--distance", args->distances, "ID=METRES[+-SIGMA]: measured distance of a reference point");
+  cmd->add_option("--model", args->model, "paper (t_RC = 0, unit directions) or full (distances, t_RC)")
+      ->check(CLI::IsMember({"paper", "full"}));
+  cmd->add_flag("--robust", args->robust, "reject outliers (Cauchy pass, then iterative k-sigma)");
+  cmd->add_flag("--hold-b1", args->hold_b1, "hold b1 at 0 without testing whether the data separate it from ax");
+  cmd->add_flag("--cross-validate", args->cross_validate, "add the four-interleaved-subset table and held-out check");
+  cmd->add_option("--export-opencv", args->export_opencv, "also write an OpenCV FileStorage YAML");
+  cmd->add_option("--export-mrcal", args->export_mrcal, "also write a mrcal .cameramodel");
+  cmd->add_flag("--json", args->json, "print RESULT.json to stdout instead of a summary");
+  cmd->callback([args, &exit_code] {
+    const calib::CameraSpec camera = parse_camera(args->size, args->pitch, args->focal);
+    calib::SolveOptions options;
+    options.model = args->model == "full" ? calib::ModelKind::full : calib::ModelKind::paper;
+    for (const auto& d : args->distances) options.distances.push_back(calib::parse_distance_prior(d));
+    options.robust = args->robust;
+    options.allow_b1 = !args->hold_b1;
+    const calib::ObservationSet set = calib::read_observations(args->input);
+    calib::CalibrationResult result = calib::solve_rotary(set, camera, options);
+    if (args->cross_validate) result.cross_validation = calib::cross_validate(set, camera, options);
+    result.per_point_fits = calib::per_point_paper_fits(set, camera, options);
+    if (!args->export_opencv.empty() || !args->export_mrcal.empty()) {
+      const calib::OpenCvFit fit = calib::fit_opencv_model(result);
+      result.warnings.push_back("export: " + fit.note);
+      if (!args->export_opencv.empty()) calib::export_opencv_yaml(result, fit, args->export_opencv);
+      if (!args->export_mrcal.empty()) calib::export_mrcal_cameramodel(result, fit, args->export_mrcal);
+    }
+    calib::write_result_json(args->output, result);
+    if (args->json) std::cout << calib::result_to_json(result);
+    else print_summary(result);
+    exit_code = 0;
+  });
+}
+
+void add_simulate(CLI::App& app, int& exit_code) {
+  auto* cmd = app.add_subcommand("simulate", "Write simulated rotary-table observations and their ground truth");
+  struct Args {
+    std::string output, truth, size = "2048x2048", intrinsics, grid, psi_grid, phi_grid, t_rc = "0,0,0",
+                                   rotation = "0.2,-0.3,0.1";
+    double pitch = 5.5, focal = 25, noise = 0.06, encoder_noise = 0;
+    std::vector<std::string> distances;
+    int outliers = 0;
+    uint64_t seed = 1;
+  };
+  auto args = std::make_shared<Args>();
+  cmd->add_option("-o,--output", args->output, "observations CSV to write")->required();
+  cmd->add_option("--truth", args->truth, "ground truth (RESULT.json form, model \"truth\") to write");
+  cmd->add_option("--image-size", args->size, "WxH")->capture_default_str();
+  cmd->add_option("--pixel-pitch-um", args->pitch, "pixel pitch")->capture_default_str();
+  cmd->add_option("--focal-mm", args->focal, "lens focal length")->capture_default_str();
+  cmd->add_option("--intrinsics", args->intrinsics, "overrides of the published camera, e.g. ax=4500,k1=-0.2");
+  cmd->add_option("--grid", args->grid, "MIN:MAX:STEP degrees for both axes (default -12:12:1)");
+  cmd->add_option("--psi-grid", args->psi_grid, "MIN:MAX:STEP for the outer axis");
+  cmd->add_option("--phi-grid", args->phi_grid, "MIN:MAX:STEP for the inner axis");
+  cmd->add_option("--noise-px", args->noise, "centroid noise per coordinate")->capture_default_str();
+  cmd->add_option("--encoder-noise-arcsec", args->encoder_noise, "angle noise per axis")->capture_default_str();
+  cmd->add_option("--t-rc-mm", args->t_rc, "camera centre offset x,y,z in mm")->capture_default_str();
+  cmd->add_option("--rotation-deg", args->rotation, "R_RC as rotations about x,y,z in degrees")->capture_default_str();
+  cmd->add_option("--distance", args->distances, "ID=METRES: a reference point (repeat; default L1=3.75)");
+  cmd->add_option("--outliers", args->outliers, "observations displaced by 3-10 px");
+  cmd->add_option("--seed", args->seed, "random seed")->capture_default_str();
+  cmd->callback([args, &exit_code] {
+    calib::SimulationConfig config;
+    config.camera = parse_camera(args->size, args->pitch, args->focal);
+    if (args->size != "2048x2048" || args->pitch != 5.5 || args->focal != 25) {
+      // Another camera: start from its nominal model with the published distortion.
+      const auto nominal = model::nominal_intrinsics(config.camera.width, config.camera.height, args->pitch, args->focal);
+      for (int p : {model::ax, model::ay, model::u0, model::v0}) config.intrinsics[static_cast<size_t>(p)] = nominal[static_cast<size_t>(p)];
+    }
+    std::istringstream overrides(args->intrinsics);
+    std::string item;
+    while (std::getline(overrides, item, ',')) {
+      const auto eq = item.find('=');
+      const auto index = model::intrinsic_index(item.substr(0, eq == std::string::npos ? 0 : eq));
+      if (!index) throw Error(ErrorKind::usage, "--intrinsics: '" + item + "' is not NAME=VALUE with NAME one of ax ay u0 v0 k1 k2 k3 p1 p2 b1 b2");
+      config.intrinsics[static_cast<size_t>(*index)] = parse_numbers(item.substr(eq + 1), ',', 1, "--intrinsics")[0];
+    }
+    if (!args->grid.empty()) config.psi = config.phi = parse_grid(args->grid, "--grid");
+    if (!args->psi_grid.empty()) config.psi = parse_grid(args->psi_grid, "--psi-grid");
+    if (!args->phi_grid.empty()) config.phi = parse_grid(args->phi_grid, "--phi-grid");
+    const auto t = parse_numbers(args->t_rc, ',', 3, "--t-rc-mm");
+    config.t_rc_mm = {t[0], t[1], t[2]};
+    const auto rot = parse_numbers(args->rotation, ',', 3, "--rotation-deg");
+    config.rotation_deg = {rot[0], rot[1], rot[2]};
+    if (!args->distances.empty()) {
+      std::vector<double> metres;
+      std::vector<std::string> ids;
+      for (const auto& d : args->distances) {
+        const auto prior = calib::parse_distance_prior(d);
+        metres.push_back(prior.metres), ids.push_back(prior.point);
+      }
+      config.points = calib::points_at_distances(metres);
+      for (size_t k = 0; k < ids.size(); ++k) config.points[k].id = ids[k];
+    }
+    config.noise_px = args->noise;
+    config.encoder_noise_arcsec = args->encoder_noise;
+    config.outliers = args->outliers;
+    config.seed = args->seed;
+    const calib::Simulation sim = calib::simulate(config);
+    io::write_file_atomically(args->output, calib::observations_to_csv(sim.observations));
+    if (!args->truth.empty()) calib::write_result_json(args->truth, sim.truth);
+    std::printf("%zu observations written to %s (%zu spots outside the image dropped)\n", sim.observations.size(),
+                args->output.c_str(), sim.n_outside_image);
+    exit_code = 0;
+  });
+}
+
+void add_report(CLI::App& app, int& exit_code) {
+  auto* cmd = app.add_subcommand("report", "Write PNG plots and a Markdown summary of a RESULT.json");
+  auto input = std::make_shared<std::string>();
+  auto output = std::make_shared<std::string>();
+  cmd->add_option("result", *input, "RESULT.json")->required();
+  cmd->add_option("-o,--output", *output, "directory for the plots and report.md (default: RESULT.json's name + _report)");
+  cmd->callback([input, output, &exit_code] {
+    const calib::CalibrationResult r = calib::read_result_json(*input);
+    std::filesystem::path dir = output->empty() ? std::filesystem::path(*input).replace_extension("").string() + "_report" : *output;
+    const report::ReportFiles files = report::write_report(r, dir);
+    std::printf("%s (%zu plots)\n", files.summary.c_str(), files.plots.size());
+    exit_code = 0;
+  });
+}
+
+void add_compare(CLI::App& app, int& exit_code) {
+  auto* cmd = app.add_subcommand("compare", "Compare two calibrations by their projections after the best rotation");
+  auto a = std::make_shared<std::string>(), b = std::make_shared<std::string>();
+  auto json = std::make_shared<bool>(false);
+  cmd->add_option("a", *a, "RESULT.json (its field is sampled)")->required();
+  cmd->add_option("b", *b, "RESULT.json")->required();
+  cmd->add_flag("--json", *json, "print JSON");
+  cmd->callback([a, b, json, &exit_code] {
+    const auto c = calib::compare_by_projection(calib::read_result_json(*a), calib::read_result_json(*b));
+    if (*json)
+      std::printf("{\"n_samples\": %zu, \"rms_px\": %.6g, \"max_px\": %.6g, \"rotation_arcsec\": %.6g}\n", c.n_samples,
+                  c.rms_px, c.max_px, c.rotation_arcsec);
+    else
+      std::printf("projection difference over %zu samples: RMS %.4f px, max %.4f px (after a rotation of %.1f arcsec)\n",
+                  c.n_samples, c.rms_px, c.max_px, c.rotation_arcsec);
+    exit_code = 0;
+  });
+}
+
+}  // namespace
+
+void add_solve_commands(CLI::App& app, int& exit_code) {
+  add_solve(app, exit_code);
+  add_simulate(app, exit_code);
+  add_report(app, exit_code);
+  add_compare(app, exit_code);
+}
+
+}  // namespace goniocal::cli

@@ -1,0 +1,22 @@
+// `goniocal report`: PNG plots of a CalibrationResult (drawn with OpenCV) and a Markdown summary
+// that links them. Works for every result that carries residuals (rotary table, chessboard).
+#pragma once
+
+#include <filesystem>
+#include <vector>
+
+#include "calib/result.h"
+
+namespace goniocal::report {
+
+struct ReportFiles {
+  std::filesystem::path summary;             // report.md
+  std::vector<std::filesystem::path> plots;  // PNGs, in the order the summary shows them
+};
+
+// Writes into `directory` (created if missing): spots.png, residuals_image.png,
+// residuals_table.png (when the observations have table angles), distortion.png,
+// uncertainty.png, focal_vs_distance.png (multi-distance sets) and report.md.
+ReportFiles write_report(const calib::CalibrationResult& result, const std::filesystem::path& directory);
+
+}  // namespace goniocal::report
