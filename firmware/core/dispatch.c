@@ -64,7 +64,9 @@ static void respond(rig_firmware* fw, uint8_t type, uint8_t seq, uint8_t status,
 
 static void copy_text(char* out, const char* text) {
   memset(out, 0, GP_TEXT_FIELD_SIZE);
-  if (text != NULL) strncpy(out, text, GP_TEXT_FIELD_SIZE); /* a full field has no NUL */
+  if (text == NULL) return;
+  size_t n = strlen(text);
+  memcpy(out, text, n < GP_TEXT_FIELD_SIZE ? n : GP_TEXT_FIELD_SIZE); /* a full field: no NUL */
 }
 
 static void identify(rig_firmware* fw, gp_identify_reply* reply) {

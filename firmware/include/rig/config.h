@@ -28,10 +28,10 @@ extern "C" {
   X(2, STEPS_PER_REV, "steps", 200, 1073741824, 2304000)                                   \
   X(3, MAX_SPEED, "steps/s", 1, 1000000, 48000) /* <= step_tick_hz/2; 7.5 deg/s */         \
   X(4, ACCEL, "steps/s^2", 10, 10000000, 96000) /* 15 deg/s^2 */                           \
-  X(5, SOFT_LIMIT_MIN, "counts", -1073741824, 1073741824, -4194304) /* from index */       \
-  X(6, SOFT_LIMIT_MAX, "counts", -1073741824, 1073741824, 4194304)                         \
+  X(5, SOFT_LIMIT_MIN, "counts", -1073741824, 1073741824, -2097152) /* -90 deg */       \
+  X(6, SOFT_LIMIT_MAX, "counts", -1073741824, 1073741824, 2097152) /* +90 deg */         \
   X(7, HOME_DIRECTION, "sign", -1, 1, 1) /* -1 or +1: first search direction */            \
-  X(8, HOME_SPEED, "steps/s", 1, 1000000, 16000) /* search; final approach is 1/8 */       \
+  X(8, HOME_SPEED, "steps/s", 1, 1000000, 32000) /* search; final approach is 1/8 */       \
   X(9, SETTLE_WINDOW, "counts", 1, 1000000, 3) /* |encoder - target| <= window */          \
   X(10, FOLLOWING_ERROR, "counts", 10, 100000000, 2000)  /* |encoder - commanded| */       \
   X(11, STALL_TIME, "ms", 10, 60000, 200) /* no encoder motion while stepping */

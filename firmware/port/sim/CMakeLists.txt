@@ -1,0 +1,8 @@
+# The emulator: the firmware core on Linux against a simulated plant.
+#   goniocal_fw_sim      plant + board (virtual clock, port table, trigger hook): C11, used by
+#                        the firmware unit tests and by the emulator
+#   goniocal-emulator    the whole firmware on a pty/TCP with fault injection
+add_library(goniocal_fw_sim STATIC plant.c board.c)
+target_include_directories(goniocal_fw_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(goniocal_fw_sim PUBLIC goniocal_fw_core m)
+goniocal_warnings(goniocal_fw_sim)
