@@ -4,6 +4,7 @@
 #include <stddef.h>
 
 #include "board.h"
+#include "goniocal/protocol/wire.h"
 
 #ifndef GONIOCAL_FIRMWARE_VERSION
 #error "GONIOCAL_FIRMWARE_VERSION must come from the build"
@@ -25,23 +26,22 @@ __attribute__((section(".build_info"), used)) const build_info_record build_info
     .record_crc32 = 0, /* stamped */
 };
 
-static uint32_t crc32_update(uint32_t crc, uint8_t byte) {
-  crc ^= byte;
-  for (int bit = 0; bit < 8; ++bit) crc = (crc >> 1) ^ (0xEDB88320u & (0u - (crc & 1u)));
-  return crc;
-}
-
 bool build_info_image_intact(void) {
-  const uint8_t *image = (const uint8_t *)build_info.load_address;
-  const uint32_t size = build_info.image_size;
-  const uint32_t record_at = (uint32_t)((const uint8_t *)&build_info - image);
+  /* Read the record through a volatile view: its stamped fields were written after compiling,
+   * so the initialiser above must not be constant-folded into this check. */
+  const volatile build_info_record *record = &build_info;
+  const uint8_t *image = (const uint8_t *)record->load_address;
+  const uint32_t size = record->image_size;
+  const uint32_t record_at = (uint32_t)((const volatile uint8_t *)record - image);
   const uint32_t image_crc_at = record_at + (uint32_t)offsetof(build_info_record, image_crc32);
   const uint32_t record_crc_at = record_at + (uint32_t)offsetof(build_info_record, record_crc32);
-  if (size == 0 || size > 1024u * 1024u) return false;
-  uint32_t crc = 0xFFFFFFFFu;
-  for (uint32_t i = 0; i < size; ++i) {
-    const bool in_crc_field = (i - image_crc_at < 4u) || (i - record_crc_at < 4u);
-    crc = crc32_update(crc, in_crc_field ? 0u : image[i]);
-  }
-  return ~crc == build_info.image_crc32;
+  if (size < record_crc_at + 4u || size > 1024u * 1024u) return false;
+  /* The CRC of the image with both CRC fields read as zero (README.md). */
+  static const uint8_t zero_field[4] = {0, 0, 0, 0};
+  uint32_t crc = gp_crc32(image, image_crc_at);
+  crc = gp_crc32_update(crc, zero_field, 4);
+  crc = gp_crc32_update(crc, image + image_crc_at + 4u, record_crc_at - image_crc_at - 4u);
+  crc = gp_crc32_update(crc, zero_field, 4);
+  crc = gp_crc32_update(crc, image + record_crc_at + 4u, size - record_crc_at - 4u);
+  return crc == record->image_crc32;
 }

@@ -3,11 +3,12 @@
 
 #include "board.h"
 #include "gpio.h"
+#include "irq_priority.h"
 #include "stm32f405_regs.h"
 
 /* Input filter 0b0011: 8 samples at f_CK_INT; rejects glitches below ~100 ns at 84 MHz while
  * passing edges of a 10 MHz interpolated encoder. */
-enum { INPUT_FILTER = 3, ENCODER_PRIORITY = 1 };
+enum { INPUT_FILTER = 3 };
 
 typedef struct {
   tim_regs *timer;
@@ -52,7 +53,7 @@ void encoder_init(encoder_index_handler on_index, encoder_latch_handler on_latch
   (void)RCC->APB1ENR;
   for (uint8_t axis = 0; axis < 2; ++axis) {
     init_encoder(&encoders[axis]);
-    nvic_enable(encoders[axis].irq, ENCODER_PRIORITY);
+    nvic_enable(encoders[axis].irq, IRQ_PRIORITY_CORE_HOOKS);
   }
 }
 

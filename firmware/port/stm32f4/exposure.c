@@ -4,9 +4,10 @@
 #include "board.h"
 #include "clock.h"
 #include "gpio.h"
+#include "irq_priority.h"
 #include "stm32f405_regs.h"
 
-enum { EXPOSURE_PRIORITY = 1, INPUT_FILTER = 3 };
+enum { INPUT_FILTER = 3 };
 
 static exposure_clock clock_now;
 static exposure_edge_handler edge_handler;
@@ -26,7 +27,7 @@ void exposure_init(uint32_t tick_hz, exposure_clock now, exposure_edge_handler o
   TIM9->SR = 0;
   TIM9->DIER = TIM_DIER_CCIE(1);
   TIM9->CR1 = TIM_CR1_CEN;
-  nvic_enable(IRQ_TIM1_BRK_TIM9, EXPOSURE_PRIORITY);
+  nvic_enable(IRQ_TIM1_BRK_TIM9, IRQ_PRIORITY_CORE_HOOKS);
 }
 
 bool exposure_active(void) { return gpio_read(BOARD_EXPOSURE_IN); }

@@ -1,5 +1,7 @@
 /* The image's entry: bring the board up, then run the firmware core forever
  * (the sequence rig/firmware.h prescribes). */
+#include "bootloader.h"
+#include "build_info.h"
 #include "clock.h"
 #include "port.h"
 #include "reset_cause.h"
@@ -11,6 +13,8 @@
 
 int main(void) {
   reset_cause_capture(); /* before anything can reset again */
+  /* A corrupted image never drives the motors: it waits in the ROM bootloader to be reflashed. */
+  if (!build_info_image_intact()) bootloader_request_and_reset();
   clock_init();
   watchdog_start();
   timebase_init(clock_get()->sysclk_hz);

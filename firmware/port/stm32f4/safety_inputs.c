@@ -5,10 +5,9 @@
 #include "board.h"
 #include "exposure.h"
 #include "gpio.h"
+#include "irq_priority.h"
 #include "port/port.h"
 #include "stm32f405_regs.h"
-
-enum { SAFETY_PRIORITY = 1 };
 
 typedef struct {
   uint8_t pin;
@@ -45,8 +44,8 @@ void safety_inputs_init(safety_edge_handler on_edge) {
   EXTI->FTSR |= line_mask;
   EXTI->PR = line_mask;
   EXTI->IMR |= line_mask;
-  nvic_enable(IRQ_EXTI9_5, SAFETY_PRIORITY);
-  nvic_enable(IRQ_EXTI15_10, SAFETY_PRIORITY);
+  nvic_enable(IRQ_EXTI9_5, IRQ_PRIORITY_CORE_HOOKS);
+  nvic_enable(IRQ_EXTI15_10, IRQ_PRIORITY_CORE_HOOKS);
 }
 
 uint32_t safety_inputs_read(void) {

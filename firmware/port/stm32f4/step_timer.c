@@ -4,11 +4,12 @@
 #include "board.h"
 #include "clock.h"
 #include "gpio.h"
+#include "irq_priority.h"
 #include "stm32f405_regs.h"
 
 /* Stepper drivers want a STEP high time of about 1..2.5 us; 2.5 us suits the slowest common
  * ones and still allows 200 kHz step rates. */
-enum { STEP_PULSE_NS = 2500, STEP_TICK_PRIORITY = 1 };
+enum { STEP_PULSE_NS = 2500 };
 
 typedef struct {
   tim_regs *timer;
@@ -57,7 +58,7 @@ void step_tick_start(uint32_t tick_hz, step_tick_handler on_tick) {
   TIM7->EGR = TIM_EGR_UG;
   TIM7->SR = 0;
   TIM7->DIER = TIM_DIER_UIE;
-  nvic_enable(IRQ_TIM7, STEP_TICK_PRIORITY);
+  nvic_enable(IRQ_TIM7, IRQ_PRIORITY_STEP_TICK);
   TIM7->CR1 |= TIM_CR1_CEN;
 }
 

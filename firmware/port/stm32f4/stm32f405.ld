@@ -15,10 +15,13 @@ STACK_SIZE = 4K;
 
 SECTIONS
 {
+  /* The zero fill up to the record belongs to this section, so an .elf loaded by a debugger
+   * writes the same bytes as the .bin and the image CRC holds either way. */
   .isr_vector ORIGIN(FLASH) :
   {
     KEEP(*(.isr_vector))
-  } > FLASH
+    . = 0x200;
+  } > FLASH =0x00
 
   .build_info ORIGIN(FLASH) + 0x200 :
   {

@@ -1,9 +1,8 @@
 /* SysTick time base (Cortex-M4 generic user guide 4.4). */
 #include "timebase.h"
 
+#include "irq_priority.h"
 #include "stm32f405_regs.h"
-
-enum { SYSTICK_PRIORITY = 2 };
 
 static volatile uint32_t milliseconds;
 static uint32_t ticks_per_ms;
@@ -12,7 +11,7 @@ void timebase_init(uint32_t sysclk_hz) {
   ticks_per_ms = sysclk_hz / 1000u;
   SYSTICK->LOAD = ticks_per_ms - 1u;
   SYSTICK->VAL = 0;
-  SCB->SHP[11] = (uint8_t)(SYSTICK_PRIORITY << 4); /* exception 15 */
+  SCB->SHP[11] = (uint8_t)(IRQ_PRIORITY_TIMEBASE << 4); /* exception 15 */
   SYSTICK->CTRL = SYSTICK_CTRL_CLKSOURCE | SYSTICK_CTRL_TICKINT | SYSTICK_CTRL_ENABLE;
 }
 

@@ -5,10 +5,10 @@
 #include "board.h"
 #include "clock.h"
 #include "gpio.h"
+#include "irq_priority.h"
 #include "stm32f405_regs.h"
 
 enum { TX_RING_SIZE = 1024 }; /* a power of two: several full frames */
-enum { USART_IRQ_PRIORITY = 6 };
 
 typedef struct {
   volatile uint16_t head; /* written by the producer only */
@@ -33,7 +33,7 @@ void usart_init(uint32_t baud, usart_rx_handler on_rx) {
   USART1->CR2 = 0; /* 1 stop bit */
   USART1->CR3 = 0; /* no flow control */
   USART1->CR1 = USART_CR1_UE | USART_CR1_TE | USART_CR1_RE | USART_CR1_RXNEIE; /* 8N1 */
-  nvic_enable(IRQ_USART1, USART_IRQ_PRIORITY);
+  nvic_enable(IRQ_USART1, IRQ_PRIORITY_CORE_HOOKS);
 }
 
 size_t usart_write_space(void) {
