@@ -28,3 +28,6 @@ goniocal_add_script_test(resync_after_garbage qemu
   COMMAND ${run_qemu} $<TARGET_FILE:qemu_rig_probe> --port {port} --image ${stm32_bin}
           --garbage 3000
   TIMEOUT 90)
+goniocal_add_script_test(move_refused_before_homing qemu
+  COMMAND ${run_qemu} $<TARGET_FILE:qemu_rig_probe> --port {port} --image ${stm32_bin} --try-move
+  TIMEOUT 90)

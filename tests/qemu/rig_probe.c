@@ -2,11 +2,12 @@
  * USART1) with the real protocol library, and checks IDENTIFY and GET_STATUS against the image's
  * own version record.
  *
- *   qemu_rig_probe --port N --image image.bin [--garbage BYTES] [--timeout-ms MS]
+ *   qemu_rig_probe --port N --image image.bin [--garbage BYTES] [--try-move] [--timeout-ms MS]
  *
  * --garbage sends that many pseudo-random bytes once the session is up (bytes sent while the
  * guest still boots are dropped by the USART, as on the chip), so the firmware must resynchronise
- * before it can answer. Exit 0 when every check passes, 1 with a message naming the failed check. */
+ * before it can answer. --try-move also sends a MOVE, which an unhomed rig must refuse with
+ * NOT_HOMED. Exit 0 when every check passes, 1 with a message naming the failed check. */
 #define _POSIX_C_SOURCE 200809L
 #include <arpa/inet.h>
 #include <errno.h>
@@ -98,12 +99,17 @@ static void run_until(probe *p, int (*cond)(const probe *), uint32_t deadline, c
 static int link_up(const probe *p) { return gp_link_get_state(&p->link) == GP_LINK_UP; }
 static int reply_ready(const probe *p) { return p->reply_ready; }
 
-static void request(probe *p, uint8_t type, const gp_layout *body_layout, void *body,
+/* Sends one command and waits for its reply, which must carry expected_status. */
+static void request(probe *p, uint8_t type, const gp_layout *request_layout, const void *request_body,
+                    const gp_layout *body_layout, void *body, gp_status expected_status,
                     uint32_t deadline) {
   p->awaited_type = (uint8_t)(type | REPLY_FLAG);
   p->reply_ready = 0;
+  uint8_t payload[GP_MAX_PAYLOAD];
+  const size_t payload_len =
+      request_layout ? gp_encode(request_layout, request_body, payload, sizeof payload) : 0;
   uint8_t seq = 0;
-  if (gp_link_send(&p->link, type, NULL, 0, now_ms(), &seq) != GP_SEND_OK) {
+  if (gp_link_send(&p->link, type, payload, payload_len, now_ms(), &seq) != GP_SEND_OK) {
     fail("could not send %s", gp_message_name(type));
   }
   run_until(p, reply_ready, deadline, gp_message_name(p->awaited_type));
@@ -111,8 +117,9 @@ static void request(probe *p, uint8_t type, const gp_layout *body_layout, void *
   if (gp_decode_response(p->reply, p->reply_len, &header, body_layout, body) != GP_STATUS_OK) {
     fail("%s: reply of %zu bytes does not decode", gp_message_name(type), p->reply_len);
   }
-  if (header.status != GP_STATUS_OK) {
-    fail("%s answered status %s", gp_message_name(type), gp_status_name(header.status));
+  if (header.status != expected_status) {
+    fail("%s answered status %s, expected %s", gp_message_name(type),
+         gp_status_name(header.status), gp_status_name(expected_status));
   }
   if (header.request_seq != seq) {
     fail("%s reply answers seq %u, the request was seq %u", gp_message_name(type),
@@ -175,7 +182,14 @@ int main(int argc, char **argv) {
   const char *image = NULL;
   long garbage = 0;
   long timeout_ms = 20000;
-  for (int i = 1; i + 1 < argc; i += 2) {
+  int try_move = 0;
+  for (int i = 1; i < argc; i += 2) {
+    if (strcmp(argv[i], "--try-move") == 0) {
+      try_move = 1;
+      --i; /* a flag without a value */
+      continue;
+    }
+    if (i + 1 >= argc) fail("option %s needs a value", argv[i]);
     if (strcmp(argv[i], "--port") == 0) port = atoi(argv[i + 1]);
     else if (strcmp(argv[i], "--image") == 0) image = argv[i + 1];
     else if (strcmp(argv[i], "--garbage") == 0) garbage = atol(argv[i + 1]);
@@ -183,7 +197,8 @@ int main(int argc, char **argv) {
     else fail("unknown option %s", argv[i]);
   }
   if (port <= 0 || port > 65535 || !image) {
-    fail("usage: qemu_rig_probe --port N --image image.bin [--garbage BYTES] [--timeout-ms MS]");
+    fail("usage: qemu_rig_probe --port N --image image.bin [--garbage BYTES] [--try-move] "
+         "[--timeout-ms MS]");
   }
   const build_info_record record = read_record(image);
   const uint32_t deadline = now_ms() + (uint32_t)timeout_ms;
@@ -204,7 +219,8 @@ int main(int argc, char **argv) {
   send_garbage(p.fd, garbage);
 
   gp_identify_reply identify;
-  request(&p, GP_MSG_IDENTIFY, &gp_identify_reply_layout, &identify, deadline);
+  request(&p, GP_MSG_IDENTIFY, NULL, NULL, &gp_identify_reply_layout, &identify, GP_STATUS_OK,
+          deadline);
   if (identify.protocol_major != GP_PROTOCOL_VERSION_MAJOR) {
     fail("IDENTIFY protocol %u.%u, this host speaks %u", identify.protocol_major,
          identify.protocol_minor, GP_PROTOCOL_VERSION_MAJOR);
@@ -220,7 +236,8 @@ int main(int argc, char **argv) {
   expect_text("board_name", identify.board_name, sizeof identify.board_name, record.board_name);
 
   gp_status_reply status;
-  request(&p, GP_MSG_GET_STATUS, &gp_status_reply_layout, &status, deadline);
+  request(&p, GP_MSG_GET_STATUS, NULL, NULL, &gp_status_reply_layout, &status, GP_STATUS_OK,
+          deadline);
   if (status.state != GP_STATE_UNHOMED) {
     fail("GET_STATUS state %s right after boot, expected %s (fault %s)",
          gp_state_name(status.state), gp_state_name(GP_STATE_UNHOMED),
@@ -232,6 +249,14 @@ int main(int argc, char **argv) {
   if (status.uptime_ticks == 0) fail("GET_STATUS uptime is 0: the MCU clock does not run");
   if (garbage > 0 && status.framing_errors + status.crc_errors == 0) {
     fail("sent %ld garbage bytes but the MCU counted no framing or CRC error", garbage);
+  }
+
+  if (try_move) {
+    /* The core refuses motion before homing; the image must say so over the wire. */
+    gp_move_request move = {GP_AXIS_MASK_ALL, GP_MOVE_ABSOLUTE, 0, {1000, -1000}};
+    request(&p, GP_MSG_MOVE, &gp_move_request_layout, &move, NULL, NULL, GP_STATUS_NOT_HOMED,
+            deadline);
+    printf("move before homing: refused with %s\n", gp_status_name(GP_STATUS_NOT_HOMED));
   }
 
   printf("identify: protocol %u.%u, firmware %.16s, build %.16s, board %.16s, tick %u Hz, "

@@ -31,8 +31,7 @@ target_compile_definitions(goniocal_fw_stm32f4 PRIVATE
   GONIOCAL_FIRMWARE_VERSION="${PROJECT_VERSION}")
 target_link_options(goniocal_fw_stm32f4 PRIVATE
   -T${port_dir}/stm32f405.ld
-  -Wl,-Map=${CMAKE_CURRENT_BINARY_DIR}/${image}.map
-  -Wl,--print-memory-usage)
+  -Wl,-Map=${CMAKE_CURRENT_BINARY_DIR}/${image}.map)
 
 set(out ${CMAKE_CURRENT_BINARY_DIR}/${image})
 add_custom_command(TARGET goniocal_fw_stm32f4 POST_BUILD
