@@ -15,7 +15,8 @@ set(CMAKE_SIZE ${_arm_bin_dir}/arm-none-eabi-size CACHE FILEPATH "size tool for 
 set(CMAKE_TRY_COMPILE_TARGET_TYPE STATIC_LIBRARY)
 
 set(GONIOCAL_MCU_FLAGS "-mcpu=cortex-m4 -mthumb -mfpu=fpv4-sp-d16 -mfloat-abi=hard")
-set(CMAKE_C_FLAGS_INIT "${GONIOCAL_MCU_FLAGS} -ffunction-sections -fdata-sections -fno-common")
+# -g costs no flash: debug sections stay in the .elf, never in the .bin.
+set(CMAKE_C_FLAGS_INIT "${GONIOCAL_MCU_FLAGS} -g -ffunction-sections -fdata-sections -fno-common")
 set(CMAKE_CXX_FLAGS_INIT "${GONIOCAL_MCU_FLAGS} -ffunction-sections -fdata-sections -fno-exceptions -fno-rtti")
 set(CMAKE_ASM_FLAGS_INIT "${GONIOCAL_MCU_FLAGS}")
 set(CMAKE_EXE_LINKER_FLAGS_INIT
