@@ -1,6 +1,6 @@
 /* qemu_rig_probe: talks to a firmware image booted in QEMU over TCP (QEMU's socket chardev on
  * USART1) with the real protocol library, and checks IDENTIFY and GET_STATUS against the image's
- * own version record.
+ * own version record (whose size and CRC stamps it checks first).
  *
  *   qemu_rig_probe --port N --image image.bin [--garbage BYTES] [--try-move] [--timeout-ms MS]
  *
@@ -13,6 +13,7 @@
 #include <errno.h>
 #include <netinet/in.h>
 #include <poll.h>
+#include <stddef.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -24,6 +25,7 @@
 #include "build_info.h"
 #include "goniocal/protocol/link.h"
 #include "goniocal/protocol/messages.h"
+#include "goniocal/protocol/wire.h"
 
 enum { WINDOW = 4, REPLY_FLAG = 0x80 };
 
@@ -136,16 +138,30 @@ static void expect_text(const char *field, const char *got, size_t got_size, con
   }
 }
 
+/* Reads the image's version record and checks its stamps with the protocol library's CRC (the
+ * routine the firmware's own boot check uses; the stamping tool uses an independent one). */
 static build_info_record read_record(const char *image_path) {
+  static uint8_t image[1024 * 1024];
   FILE *file = fopen(image_path, "rb");
   if (!file) fail("cannot open image %s: %s", image_path, strerror(errno));
-  build_info_record record;
-  const int ok = fseek(file, BUILD_INFO_OFFSET, SEEK_SET) == 0 &&
-                 fread(&record, sizeof record, 1, file) == 1; /* both little-endian */
+  const size_t size = fread(image, 1, sizeof image, file);
   fclose(file);
-  if (!ok || record.magic != BUILD_INFO_MAGIC) {
+  build_info_record record;
+  if (size < BUILD_INFO_OFFSET + sizeof record) fail("%s is too short (%zu bytes)", image_path, size);
+  memcpy(&record, image + BUILD_INFO_OFFSET, sizeof record); /* both sides little-endian */
+  if (record.magic != BUILD_INFO_MAGIC) {
     fail("%s has no version record at offset 0x%x", image_path, BUILD_INFO_OFFSET);
   }
+  if (gp_crc32(image + BUILD_INFO_OFFSET, offsetof(build_info_record, record_crc32)) !=
+      record.record_crc32) {
+    fail("%s: the version record's own CRC does not match", image_path);
+  }
+  if (record.image_size != size) {
+    fail("%s is %zu bytes, its record says %u", image_path, size, record.image_size);
+  }
+  memset(image + BUILD_INFO_OFFSET + offsetof(build_info_record, image_crc32), 0, 4);
+  memset(image + BUILD_INFO_OFFSET + offsetof(build_info_record, record_crc32), 0, 4);
+  if (gp_crc32(image, size) != record.image_crc32) fail("%s: the image CRC does not match", image_path);
   return record;
 }
 
