@@ -51,6 +51,8 @@ void rig_motion_supervise(rig_core* core, uint8_t axis);
 /* Re-derive the step position from the encoder (after the motor may have been moved by hand). */
 void rig_motion_resync(rig_core* core, uint8_t axis);
 bool rig_motion_busy(const rig_core* core);
+/* A following error is being classified (stall or lag): the state machines wait. */
+bool rig_motion_lag_pending(const rig_core* core);
 
 /* ---- homing.c ---------------------------------------------------------------------------- */
 void rig_homing_start(rig_core* core, uint8_t axis_mask);

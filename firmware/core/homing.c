@@ -88,7 +88,7 @@ void rig_homing_poll(rig_core* core) {
   rig_axis* a = &core->axis[axis];
   const rig_axis_config* cfg = &core->config.axis[axis];
   rig_motion_supervise(core, axis);
-  if (core->homing_mask == 0) return; /* supervision faulted */
+  if (core->homing_mask == 0 || a->lag_pending) return; /* faulted, or about to */
   if (a->profile.halted) {
     handle_halt(core, axis);
     return;

@@ -9,6 +9,7 @@
 #include "core_internal.h"
 
 #define VELOCITY_SAMPLE_MS 5
+#define LAG_CLASSIFY_MS 50
 
 static int64_t abs64(int64_t v) { return v < 0 ? -v : v; }
 
@@ -45,7 +46,15 @@ void rig_motion_abort(rig_core* core) {
   for (uint8_t axis = 0; axis < RIG_AXIS_COUNT; ++axis) {
     core->axis[axis].phase = RIG_AXIS_IDLE;
     core->axis[axis].queued = 0;
+    core->axis[axis].lag_pending = 0;
   }
+}
+
+bool rig_motion_lag_pending(const rig_core* core) {
+  for (uint8_t axis = 0; axis < RIG_AXIS_COUNT; ++axis) {
+    if (core->axis[axis].lag_pending) return true;
+  }
+  return false;
 }
 
 void rig_motion_supervise(rig_core* core, uint8_t axis) {
@@ -59,9 +68,30 @@ void rig_motion_supervise(rig_core* core, uint8_t axis) {
     a->last_encoder = encoder;
     a->last_sample = core->now;
   }
+  if (a->lag_pending) {
+    /* Following error seen LAG_CLASSIFY_MS ago, axes braking since: if the encoder has followed
+     * less than half of the steps issued since, the motor stalled (or the encoder died); else
+     * the frame lags. The table's ringing cannot fake either within that time. */
+    if (core->now - a->lag_since < rig_ms_to_ticks(core, LAG_CLASSIFY_MS)) return;
+    const int64_t commanded_moved =
+        abs64(rig_counts_from_steps(cfg, (int64_t)a->profile.position - a->lag_steps));
+    const int64_t encoder_moved = abs64((int64_t)encoder - a->lag_encoder);
+    a->lag_pending = 0;
+    rig_safety_fault(core,
+                     encoder_moved * 2 < commanded_moved ? RIG_FAULT_STALL
+                                                         : RIG_FAULT_FOLLOWING_ERROR,
+                     axis);
+    return;
+  }
   const int32_t commanded = rig_counts_from_steps(cfg, a->profile.position);
   if (abs64((int64_t)encoder - commanded) > cfg->following_error) {
-    rig_safety_fault(core, RIG_FAULT_FOLLOWING_ERROR, axis);
+    a->lag_pending = 1;
+    a->lag_since = core->now;
+    a->lag_encoder = encoder;
+    a->lag_steps = a->profile.position;
+    for (uint8_t other = 0; other < RIG_AXIS_COUNT; ++other) {
+      rig_profile_request_stop(&core->axis[other].profile);
+    }
     return;
   }
   if (!a->profile.active) return;
@@ -208,7 +238,8 @@ void rig_motion_poll(rig_core* core) {
     if (!(core->move_mask & (1u << axis))) continue;
     if (a->phase == RIG_AXIS_PROFILE || a->phase == RIG_AXIS_SETTLING) {
       rig_motion_supervise(core, axis);
-      if (!core->move_active) return; /* a fault ended the move */
+      /* a fault ended the move, or a following error is being classified */
+      if (!core->move_active || rig_motion_lag_pending(core)) return;
     }
     if (a->phase == RIG_AXIS_PROFILE && !a->profile.active) {
       if (a->corrections == 0) a->profile_end = core->now;

@@ -167,6 +167,10 @@ typedef struct rig_axis {
   int32_t velocity;             /* counts/s */
   int32_t stall_encoder, stall_steps;
   uint64_t stall_since;
+  /* a following error being classified: stall (encoder stood still) or lag */
+  uint8_t lag_pending;
+  uint64_t lag_since;
+  int32_t lag_encoder, lag_steps;
 } rig_axis;
 
 typedef enum rig_trigger_phase {
