@@ -179,9 +179,11 @@ struct Covariances {
 Covariances covariances(ceres::Problem& problem, State& s, ModelKind kind, double scale) {
   Covariances c;
   ceres::Covariance::Options options;
-  options.algorithm_type = ceres::DENSE_SVD;
-  options.min_reciprocal_condition_number = 1e-14;
-  options.null_space_rank = 0;
+  // SPARSE_QR factors J itself (rank-revealing, relative to the column norms), not J^T J: the
+  // columns here span 0.05 (k3) to 5000 (rotations) px per unit, which squares into a condition
+  // number DENSE_SVD's J^T J test calls singular although the parameters are determined.
+  options.algorithm_type = ceres::SPARSE_QR;
+  options.num_threads = 1;
   ceres::Covariance covariance(options);
   std::vector<std::pair<const double*, const double*>> blocks = {{s.intrinsics.data(), s.intrinsics.data()}};
   if (kind == ModelKind::full) {

@@ -1,5 +1,6 @@
 #include "calib/validation.h"
 
+#include <Eigen/LU>
 #include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>

@@ -1,3 +1,3 @@
 goniocal_add_gtest(solver_tests solver
-  SOURCES solve_test.cpp
-  LIBS goniocal_calib)
+  SOURCES conventions_test.cpp model_test.cpp observations_test.cpp solve_test.cpp
+  LIBS goniocal_calib Ceres::ceres)
