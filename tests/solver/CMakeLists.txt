@@ -1,3 +1,3 @@
 goniocal_add_gtest(solver_tests solver
-  SOURCES conventions_test.cpp model_test.cpp observations_test.cpp solve_test.cpp
+  SOURCES conventions_test.cpp model_test.cpp observations_test.cpp solve_test.cpp uncertainty_test.cpp
   LIBS goniocal_calib Ceres::ceres)
