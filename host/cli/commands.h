@@ -12,7 +12,10 @@ namespace goniocal::cli {
 // Registration functions, one per area; each lives in host/cli/<area>_commands.cpp.
 // Add yours here and call it from main.cpp.
 void add_version_command(CLI::App& app, int& exit_code);
+void add_rig_commands(CLI::App& app, int& exit_code);  // ports, rig (group) + rig info; before other rig users
 void add_chessboard_commands(CLI::App& app, int& exit_code);  // pattern, chessboard detect/calibrate
 void add_solve_commands(CLI::App& app, int& exit_code);  // solve, simulate, report, compare
+void add_camera_commands(CLI::App& app, int& exit_code);  // cameras, spot
+void add_flash_commands(CLI::App& app, int& exit_code);   // flash
 
 }  // namespace goniocal::cli

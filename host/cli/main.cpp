@@ -12,8 +12,11 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", GONIOCAL_VERSION);
   int exit_code = 0;
   goniocal::cli::add_version_command(app, exit_code);
+  goniocal::cli::add_rig_commands(app, exit_code);
   goniocal::cli::add_chessboard_commands(app, exit_code);
   goniocal::cli::add_solve_commands(app, exit_code);
+  goniocal::cli::add_camera_commands(app, exit_code);
+  goniocal::cli::add_flash_commands(app, exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
