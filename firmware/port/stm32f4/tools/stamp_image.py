@@ -20,8 +20,12 @@ RECORD_VERSION = 1
 OFF_IMAGE_SIZE = 0x0C
 OFF_IMAGE_CRC = 0x10
 OFF_BUILD_ID32 = 0x18
+OFF_FIRMWARE_VERSION = 0x1C
+FIRMWARE_VERSION_LEN = 32
 OFF_BUILD_ID = 0x3C
 BUILD_ID_LEN = 48
+OFF_BOARD_NAME = 0x6C
+BOARD_NAME_LEN = 16
 OFF_RECORD_CRC = 0x7C
 
 
@@ -53,6 +57,33 @@ def image_crc(image):
         at = RECORD_OFFSET + field
         patched[at:at + 4] = b"\0\0\0\0"
     return zlib.crc32(patched) & 0xFFFFFFFF
+
+
+def text_field(record, offset, length):
+    return record[offset:offset + length].split(b"\0", 1)[0].decode("ascii", "replace")
+
+
+def read_record(image):
+    """The stamped record of a .bin as a dict, after checking magic, both CRCs and the size.
+    Raises ValueError naming the failed check. Also used by tests/qemu/check_rig_info.py."""
+    record = image[RECORD_OFFSET:RECORD_OFFSET + RECORD_SIZE]
+    if len(record) < RECORD_SIZE or struct.unpack_from("<I", record, 0)[0] != MAGIC:
+        raise ValueError(f"no version record at offset 0x{RECORD_OFFSET:x}")
+    size, stamped_crc = struct.unpack_from("<II", record, OFF_IMAGE_SIZE)
+    if zlib.crc32(record[:OFF_RECORD_CRC]) != struct.unpack_from("<I", record, OFF_RECORD_CRC)[0]:
+        raise ValueError("the version record's own CRC does not match")
+    if size != len(image):
+        raise ValueError(f"the image is {len(image)} bytes, its record says {size}")
+    if image_crc(image) != stamped_crc:
+        raise ValueError("the image CRC does not match its record")
+    return {
+        "image_size": size,
+        "image_crc32": stamped_crc,
+        "build_id32": struct.unpack_from("<I", record, OFF_BUILD_ID32)[0],
+        "firmware_version": text_field(record, OFF_FIRMWARE_VERSION, FIRMWARE_VERSION_LEN),
+        "build_id": text_field(record, OFF_BUILD_ID, BUILD_ID_LEN),
+        "board_name": text_field(record, OFF_BOARD_NAME, BOARD_NAME_LEN),
+    }
 
 
 def stamp(image, build_id, build_id32):
@@ -106,10 +137,12 @@ def main():
         final = f.read()
     if final[RECORD_OFFSET:RECORD_OFFSET + RECORD_SIZE] != record:
         fail(f"{args.bin} does not carry the stamped record")
-    size, crc = struct.unpack_from("<I", record, OFF_IMAGE_SIZE)[0], struct.unpack_from(
-        "<I", record, OFF_IMAGE_CRC)[0]
-    build_id = record[OFF_BUILD_ID:OFF_BUILD_ID + BUILD_ID_LEN].rstrip(b"\0").decode()
-    print(f"stamped {os.path.basename(args.elf)}: {size} bytes, crc32 0x{crc:08x}, build {build_id}")
+    try:
+        fields = read_record(final)
+    except ValueError as error:
+        fail(f"{args.bin}: {error}")
+    print(f"stamped {os.path.basename(args.elf)}: {fields['image_size']} bytes, "
+          f"crc32 0x{fields['image_crc32']:08x}, build {fields['build_id']}")
 
 
 if __name__ == "__main__":
