@@ -1,0 +1,103 @@
+// `goniocal cameras` (discovery) and `goniocal spot IMAGE...` (spot centroids of image files), issue 5.
+#include <CLI/CLI.hpp>
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "camera/camera.h"
+#include "cli/commands.h"
+#include "io/atomic_file.h"
+#include "io/error.h"
+#include "vision/image_file.h"
+#include "vision/spot.h"
+
+namespace goniocal::cli {
+namespace {
+
+nlohmann::json number_or_null(double value) { return std::isfinite(value) ? nlohmann::json(value) : nlohmann::json(); }
+
+void add_cameras_command(CLI::App& app, int& exit_code) {
+  auto json = std::make_shared<bool>(false);
+  auto* cmd = app.add_subcommand("cameras", "List the cameras Aravis (GigE Vision, USB3 Vision) and V4L2 can see");
+  cmd->add_flag("--json", *json, "print a JSON array of {backend, id, vendor, model, serial, address, protocol, hardware_trigger, note}");
+  cmd->callback([json, &exit_code] {
+    const std::vector<camera::CameraInfo> cameras = camera::list_cameras();
+    if (*json) {
+      nlohmann::json out = nlohmann::json::array();
+      for (const auto& c : cameras)
+        out.push_back({{"backend", c.backend}, {"id", c.id}, {"vendor", c.vendor}, {"model", c.model},
+                       {"serial", c.serial}, {"address", c.address}, {"protocol", c.protocol},
+                       {"hardware_trigger", c.hardware_trigger}, {"note", c.note}});
+      std::printf("%s\n", out.dump(2).c_str());
+    } else if (cameras.empty()) {
+      std::printf("no camera found (Aravis discovery and /dev/video*)\n");
+    } else {
+      for (const auto& c : cameras)
+        std::printf("%s:%s  %s %s  serial %s  %s %s%s\n", c.backend.c_str(), c.id.c_str(), c.vendor.c_str(),
+                    c.model.c_str(), c.serial.c_str(), c.protocol.c_str(), c.address.c_str(),
+                    c.hardware_trigger ? "" : "  (no hardware trigger)");
+    }
+    exit_code = 0;
+  });
+}
+
+void add_spot_command(CLI::App& app, int& exit_code) {
+  struct Options {
+    std::vector<std::string> images;
+    bool json = false;
+    std::string output;
+    std::string estimator = vision::to_string(vision::SpotOptions{}.estimator);
+    double min_snr = vision::SpotOptions{}.min_snr;
+    int full_scale = 0;
+  };
+  auto opts = std::make_shared<Options>();
+  auto* cmd = app.add_subcommand("spot", "Measure the light spot in images: sub-pixel centre (pixel centres at "
+                                         "integer coordinates), peak, SNR, size and flags");
+  cmd->add_option("images", opts->images, "PNG, TIFF or PGM files, 8 or 16 bits, monochrome")->required();
+  cmd->add_flag("--json", opts->json, "print a JSON array of {image, u, v, peak, snr, size, flags}");
+  cmd->add_option("-o,--output", opts->output, "also write the JSON array to this file");
+  cmd->add_option("--estimator", opts->estimator, "centroid (the method's thresholded centroid), iwc or gaussian")
+      ->capture_default_str();
+  cmd->add_option("--min-snr", opts->min_snr, "smallest peak/noise accepted as a spot")->capture_default_str();
+  cmd->add_option("--full-scale", opts->full_scale, "saturation level in DN (default: 255 or 65535 by pixel type)");
+  cmd->callback([opts, &exit_code] {
+    vision::SpotOptions options;
+    options.estimator = vision::spot_estimator_from_string(opts->estimator);
+    options.min_snr = opts->min_snr;
+    options.full_scale = opts->full_scale;
+    nlohmann::json records = nlohmann::json::array();
+    for (const std::string& path : opts->images) {
+      const cv::Mat image = vision::read_mono_image(path);
+      if (options.full_scale > (image.depth() == CV_8U ? 255 : 65535))
+        throw Error(ErrorKind::usage, path + ": --full-scale " + std::to_string(options.full_scale) +
+                                          " exceeds the image's 8-bit range");
+      const vision::SpotResult r = vision::find_spot(image, options);
+      records.push_back({{"image", path}, {"u", number_or_null(r.u)}, {"v", number_or_null(r.v)},
+                         {"peak", r.peak}, {"snr", r.snr}, {"size", r.size}, {"flags", vision::spot_flag_names(r.flags)}});
+      if (!opts->json) {
+        std::string flags;
+        for (const auto& f : vision::spot_flag_names(r.flags)) flags += " " + f;
+        if (r.has_centre())
+          std::printf("%s: u %.4f v %.4f peak %.1f snr %.1f size %.3f%s\n", path.c_str(), r.u, r.v, r.peak, r.snr,
+                      r.size, flags.c_str());
+        else
+          std::printf("%s: no centre:%s\n", path.c_str(), flags.c_str());
+      }
+    }
+    if (opts->json) std::printf("%s\n", records.dump(2).c_str());
+    if (!opts->output.empty()) io::write_file_atomically(opts->output, records.dump(2) + "\n");
+    exit_code = 0;
+  });
+}
+
+}  // namespace
+
+void add_camera_commands(CLI::App& app, int& exit_code) {
+  add_cameras_command(app, exit_code);
+  add_spot_command(app, exit_code);
+}
+
+}  // namespace goniocal::cli
