@@ -10,8 +10,9 @@
  * costs a few cycles, so this bound is well above 100 ms and still finite. */
 enum { READY_POLL_LIMIT = 2000000 };
 
-/* VCO input 1 MHz (M = HSE in MHz), VCO 336 MHz, SYSCLK = VCO/2 = 168 MHz, 48 MHz domain VCO/7. */
-enum { PLL_N = 336, PLL_P_DIV2 = 0, PLL_Q = 7, FLASH_WAIT_STATES_168MHZ = 5 };
+/* VCO input 2 MHz (RM0090 recommends 2 MHz to limit PLL jitter), VCO 336 MHz,
+ * SYSCLK = VCO/2 = 168 MHz, 48 MHz domain = VCO/7. */
+enum { PLL_INPUT_HZ = 2000000, PLL_N = 168, PLL_P_DIV2 = 0, PLL_Q = 7, FLASH_WAIT_STATES_168MHZ = 5 };
 
 static clock_tree tree = {CLOCK_SOURCE_HSI, BOARD_HSI_HZ, BOARD_HSI_HZ, BOARD_HSI_HZ};
 
@@ -37,7 +38,7 @@ void clock_init(void) {
     return;
   }
 
-  const uint32_t pll_m = BOARD_HSE_HZ / 1000000u;
+  const uint32_t pll_m = BOARD_HSE_HZ / PLL_INPUT_HZ;
   RCC->PLLCFGR = pll_m | ((uint32_t)PLL_N << 6) | ((uint32_t)PLL_P_DIV2 << 16) |
                  RCC_PLLCFGR_PLLSRC_HSE | ((uint32_t)PLL_Q << 24);
   RCC->CFGR = (RCC->CFGR & ~(0xFFFFu << 4)) | RCC_CFGR_PPRE1_DIV4 | RCC_CFGR_PPRE2_DIV2;

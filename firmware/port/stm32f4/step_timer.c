@@ -22,15 +22,15 @@ static const axis_outputs axes[2] = {
 };
 static step_tick_handler tick_handler;
 
-/* Output inactive while CNT < CCR1 = 1, active from 1 to ARR; the update at ARR stops the
- * counter (OPM) at 0, so each CEN write gives exactly one pulse. */
+/* Output inactive while CNT < CCR1 = 1, active for CNT in [1, ARR] (ARR counts); the update at
+ * ARR stops the counter (OPM) at 0, so each CEN write gives exactly one pulse. */
 static void init_pulse_timer(tim_regs *timer) {
   const uint32_t timer_hz = clock_apb1_timer_hz();
   const uint32_t pulse_counts = (uint32_t)((uint64_t)timer_hz * STEP_PULSE_NS / 1000000000u);
   timer->CR1 = TIM_CR1_OPM;
   timer->PSC = 0;
   timer->CCR[0] = 1;
-  timer->ARR = 1u + (pulse_counts > 1u ? pulse_counts : 1u);
+  timer->ARR = pulse_counts > 1u ? pulse_counts : 1u;
   timer->CCMR1 = TIM_CCMR_CCS_OUTPUT | TIM_CCMR_OCM_PWM2;
   timer->CCER = TIM_CCER_CCE(1);
   timer->EGR = TIM_EGR_UG;
