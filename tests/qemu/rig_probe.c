@@ -246,6 +246,10 @@ int main(int argc, char **argv) {
          identify.message_table_hash, gp_message_table_hash());
   }
   if (identify.axis_count != GP_AXIS_COUNT) fail("IDENTIFY axis_count %u", identify.axis_count);
+  /* The board image, not the emulator: it can enter the ROM bootloader and is no simulation. */
+  if ((identify.capabilities & GP_CAP_EMULATED) || !(identify.capabilities & GP_CAP_BOOTLOADER)) {
+    fail("IDENTIFY capabilities 0x%08x: expected BOOTLOADER and not EMULATED", identify.capabilities);
+  }
   expect_text("firmware_version", identify.firmware_version, sizeof identify.firmware_version,
               record.firmware_version);
   expect_text("build_id", identify.build_id, sizeof identify.build_id, record.build_id);
