@@ -92,14 +92,16 @@ sp_flowcontrol to_sp(FlowControl flow) {
 std::unique_ptr<Transport> open_serial_port(const std::string& path, const SerialSettings& settings) {
   struct stat st {};
   if (::stat(path.c_str(), &st) != 0) throw Error(ErrorKind::device, "port " + path + " does not exist");
+  // libserialport 0.1.1 looks ports up in /sys/class/tty and wants modem-control ioctls, so
+  // it refuses ptys at one of these two steps.
+  const std::string hint = is_pty(path) ? " (a pseudo-terminal: open it without the serial: prefix)" : "";
   sp_port* port = nullptr;
   if (sp_get_port_by_name(path.c_str(), &port) != SP_OK) {
-    throw Error(ErrorKind::device, "libserialport does not know port " + path + ": " + last_error());
+    throw Error(ErrorKind::device, "libserialport does not know port " + path + ": " + last_error() + hint);
   }
   if (sp_open(port, SP_MODE_READ_WRITE) != SP_OK) {
     std::string why = last_error();
     sp_free_port(port);
-    std::string hint = is_pty(path) ? " (a pseudo-terminal: open it without the serial: prefix)" : "";
     throw Error(ErrorKind::device, "libserialport cannot open " + path + ": " + why + hint);
   }
   auto transport = std::make_unique<SerialPortTransport>(port, path);
