@@ -31,3 +31,11 @@ goniocal_add_script_test(resync_after_garbage qemu
 goniocal_add_script_test(move_refused_before_homing qemu
   COMMAND ${run_qemu} $<TARGET_FILE:qemu_rig_probe> --port {port} --image ${stm32_bin} --try-move
   TIMEOUT 90)
+
+# The real host CLI against the image: `goniocal rig info --port tcp://127.0.0.1:PORT --json`.
+if(TARGET goniocal)
+  goniocal_add_script_test(rig_info_cli qemu
+    COMMAND ${run_qemu} ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_rig_info.py
+            --image ${stm32_bin} -- $<TARGET_FILE:goniocal> rig info --port tcp://127.0.0.1:{port} --json
+    TIMEOUT 90)
+endif()
