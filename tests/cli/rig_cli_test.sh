@@ -1,0 +1,104 @@
+#!/usr/bin/env bash
+# Whole-program tests of `goniocal ports` and `goniocal rig info` against the loop-back peer on a
+# real pty: usage: rig_cli_test.sh GONIOCAL PEER CASE
+set -euo pipefail
+goniocal="$1"; peer="$2"; case_name="$3"
+work=$(mktemp -d)
+peer_pid=""
+holder_pid=""
+stop() {  # stop PID: ends a process this script started
+  kill "$1" 2>/dev/null || true
+  wait "$1" 2>/dev/null || true
+}
+cleanup() {
+  if [[ -n "$peer_pid" ]]; then stop "$peer_pid"; fi
+  if [[ -n "$holder_pid" ]]; then stop "$holder_pid"; fi
+  rm -rf "$work"
+}
+trap cleanup EXIT
+
+fail() { echo "FAIL ($case_name): $*" >&2; exit 1; }
+
+# start_peer ARGS...: starts the peer, sets $pty to its pseudo-terminal.
+start_peer() {
+  "$peer" "$@" > "$work/peer.out" 2>&1 &
+  peer_pid=$!
+  for _ in $(seq 100); do
+    if grep -q '^PTY ' "$work/peer.out"; then pty=$(sed -n 's/^PTY //p' "$work/peer.out" | head -1); return; fi
+    sleep 0.05
+  done
+  fail "the peer did not announce a pty: $(cat "$work/peer.out")"
+}
+
+# expect CODE PATTERN COMMAND...: runs the command, checks its exit code and that stdout+stderr
+# match the extended regex PATTERN.
+expect() {
+  local want="$1" pattern="$2"; shift 2
+  local rc=0
+  "$@" > "$work/out" 2>&1 || rc=$?
+  [[ "$rc" == "$want" ]] || fail "'$*' exited $rc, expected $want; output: $(cat "$work/out")"
+  grep -Eq -- "$pattern" "$work/out" || fail "'$*' output does not match /$pattern/: $(cat "$work/out")"
+}
+
+json_field() {  # json_field FILE PYTHON-EXPRESSION-ON-d
+  /usr/bin/python3 -c "import json,sys; d=json.load(open(sys.argv[1])); print($2)" "$1"
+}
+
+case "$case_name" in
+  ports)
+    expect 0 '' "$goniocal" ports
+    expect 0 '^\[' "$goniocal" ports --json
+    json_field "$work/out" "all('name' in p and 'usb_vid' in p for p in d)" | grep -q True || fail "ports --json lacks fields"
+    expect 0 'List serial ports' "$goniocal" ports --help
+    ;;
+  info)
+    start_peer
+    expect 0 'board +loopback-peer' "$goniocal" rig info --port "$pty"
+    expect 0 'protocol +1\.0' "$goniocal" rig info --port "$pty"
+    expect 0 '"board": "loopback-peer"' "$goniocal" rig info --port "$pty" --json
+    [[ $(json_field "$work/out" "d['identity']['axes'][0]['counts_per_rev']") == 1048576 ]] || fail "counts_per_rev"
+    [[ $(json_field "$work/out" "d['identity']['message_table_matches']") == True ]] || fail "message table hash"
+    [[ $(json_field "$work/out" "d['status']['state']") == unhomed ]] || fail "state"
+    ;;
+  info_via_symlink_lossy)
+    start_peer --link "$work/rig" --drop 0.02 --corrupt 0.01 --seed 5
+    expect 0 '"board": "loopback-peer"' "$goniocal" rig info --port "$work/rig" --json
+    ;;
+  usage)
+    expect 0 'info' "$goniocal" rig --help
+    expect 0 '--port' "$goniocal" rig info --help
+    expect 2 'port' "$goniocal" rig info
+    expect 2 '' "$goniocal" rig
+    expect 2 'parity' "$goniocal" rig info --port /dev/null --parity mark
+    expect 2 'tcp://HOST:PORT' "$goniocal" rig info --port tcp://nohost
+    ;;
+  unknown_port)
+    expect 4 '/dev/goniocal-no-such-port does not exist' "$goniocal" rig info --port /dev/goniocal-no-such-port
+    expect 4 'nothing listens at tcp://127\.0\.0\.1:1' "$goniocal" rig info --port tcp://127.0.0.1:1
+    ;;
+  port_in_use)
+    start_peer
+    # Another program holds the port: a subshell that locks it and becomes `sleep`.
+    ( exec 9<>"$pty"; flock --nonblock 9; exec sleep 30 ) &
+    holder_pid=$!
+    sleep 0.2
+    expect 4 'in use by another program' "$goniocal" rig info --port "$pty"
+    ;;
+  garbage)
+    start_peer --garbage
+    expect 5 'answers garbage' "$goniocal" rig info --port "$pty"
+    ;;
+  silent)
+    start_peer --silent
+    expect 5 'no answer from the rig' "$goniocal" rig info --port "$pty"
+    ;;
+  incompatible)
+    start_peer --protocol-major 2
+    expect 6 'speaks protocol version 2\.0, this host speaks 1\.0' "$goniocal" rig info --port "$pty"
+    stop "$peer_pid"; peer_pid=""
+    start_peer --header-version 7
+    expect 6 'protocol version 7' "$goniocal" rig info --port "$pty" --json
+    ;;
+  *) fail "unknown case" ;;
+esac
+echo "ok: $case_name"
