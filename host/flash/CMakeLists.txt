@@ -1,3 +1,3 @@
-add_library(goniocal_flash STATIC firmware_image.cpp an3155.cpp flasher.cpp)
-target_link_libraries(goniocal_flash PUBLIC goniocal_io PRIVATE goniocal_protocol)
+add_library(goniocal_flash STATIC firmware_image.cpp an3155.cpp flasher.cpp entry_sequence.cpp)
+target_link_libraries(goniocal_flash PUBLIC goniocal_io goniocal_transport PRIVATE goniocal_protocol)
 goniocal_warnings(goniocal_flash)

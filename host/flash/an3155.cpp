@@ -31,7 +31,7 @@ bool BootloaderInfo::supports(uint8_t command) const {
   return std::find(commands.begin(), commands.end(), command) != commands.end();
 }
 
-Bootloader::Bootloader(ByteStream& line, Timeouts timeouts) : line_(line), timeouts_(timeouts) {}
+Bootloader::Bootloader(transport::Transport& line, Timeouts timeouts) : line_(line), timeouts_(timeouts) {}
 
 uint8_t Bootloader::read_byte(const std::string& what, std::chrono::milliseconds timeout) {
   uint8_t byte = 0;
@@ -73,14 +73,21 @@ void Bootloader::send_address(uint32_t address, const char* name) {
   expect_ack(std::string(name) + " address " + hex32(address), timeouts_.reply);
 }
 
+// Stale bytes (a late reply to a command we gave up on) would be read as the next answer.
+void Bootloader::discard_input() {
+  uint8_t scratch[256];
+  while (line_.read(scratch, std::chrono::milliseconds(20)) > 0) {
+  }
+}
+
 void Bootloader::synchronise(int attempts) {
   const uint8_t sync = 0x7F;
   for (int i = 0; i < attempts; ++i) {
-    line_.discard_input();
+    discard_input();
     line_.write({&sync, 1});
     uint8_t reply = 0;
     if (line_.read({&reply, 1}, timeouts_.reply) == 1 && (reply == ack || reply == nack)) {
-      line_.discard_input();
+      discard_input();
       return;
     }
   }

@@ -11,18 +11,9 @@
 #include <string>
 #include <vector>
 
-namespace goniocal::flash {
+#include "transport/transport.h"
 
-// What the bootloader client needs from a serial line: bytes out, bytes in with a deadline.
-class ByteStream {
- public:
-  virtual ~ByteStream() = default;
-  virtual void write(std::span<const uint8_t> bytes) = 0;
-  // Reads up to `buffer.size()` bytes, waiting at most `timeout` for the first; returns 0 on timeout.
-  virtual size_t read(std::span<uint8_t> buffer, std::chrono::milliseconds timeout) = 0;
-  // Throws away whatever has arrived and not been read (stale replies after a failure).
-  virtual void discard_input() = 0;
-};
+namespace goniocal::flash {
 
 struct BootloaderInfo {
   uint8_t version = 0;  // e.g. 0x31 for bootloader v3.1
@@ -43,7 +34,8 @@ class Bootloader {
   static constexpr uint8_t ack = 0x79, nack = 0x1F;
   static constexpr size_t max_block = 256;
 
-  explicit Bootloader(ByteStream& line, Timeouts timeouts = {});
+  // The line runs 8E1 on a real UART (AN3155); a pty carries no parity, so the emulator runs 8N1.
+  explicit Bootloader(transport::Transport& line, Timeouts timeouts = {});
 
   // Sends 0x7F until the device answers (ACK, or NACK from one already synchronised).
   void synchronise(int attempts = 5);
@@ -62,7 +54,9 @@ class Bootloader {
   uint8_t read_byte(const std::string& what, std::chrono::milliseconds timeout);
   std::vector<uint8_t> read_exactly(size_t n, const std::string& what);
 
-  ByteStream& line_;
+  void discard_input();
+
+  transport::Transport& line_;
   Timeouts timeouts_;
 };
 

@@ -15,6 +15,16 @@ if(ARM_NONE_EABI_GCC)
   add_custom_target(flash_tiny_firmware ALL DEPENDS ${tiny_dir}/tiny.elf)
 endif()
 
-goniocal_add_gtest(flash_image_test flash SOURCES firmware_image_test.cpp LIBS goniocal_flash goniocal_protocol)
+goniocal_add_gtest(flash_image_test flash SOURCES firmware_image_test.cpp entry_sequence_test.cpp LIBS goniocal_flash goniocal_protocol)
 target_compile_definitions(flash_image_test PRIVATE TINY_FIRMWARE_DIR="${tiny_dir}")
 goniocal_add_gtest(flash_rom_model_test flash SOURCES rom_model_test.cpp LIBS goniocal_stm32rom)
+
+if(NOT STM32FLASH)
+  set(STM32FLASH "")
+endif()
+goniocal_add_gtest(flash_cli_test flash SOURCES flash_cli_test.cpp
+  LIBS goniocal_flash goniocal_protocol goniocal_test_support nlohmann_json::nlohmann_json TIMEOUT 300)
+target_compile_definitions(flash_cli_test PRIVATE TINY_FIRMWARE_DIR="${tiny_dir}"
+  GONIOCAL_CLI="$<TARGET_FILE:goniocal>" GONIOCAL_STM32ROM="$<TARGET_FILE:goniocal-stm32rom>"
+  STM32FLASH="${STM32FLASH}")
+add_dependencies(flash_cli_test goniocal goniocal-stm32rom)

@@ -3,44 +3,16 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
-#include <cstring>
 #include <fstream>
 
 #include "io/error.h"
-
-extern "C" {
-#include "goniocal/protocol/wire.h"
-}
+#include "stamped_image.h"
 
 namespace goniocal::flash {
 namespace {
 
 const std::filesystem::path tiny = TINY_FIRMWARE_DIR;
 
-void put32(std::vector<uint8_t>& b, size_t at, uint32_t v) {
-  for (int i = 0; i < 4; ++i) b[at + i] = static_cast<uint8_t>(v >> (8 * i));
-}
-
-// Gives an image the version record the firmware build stamps (layout in build_info.h), the
-// way tools/stamp_image.py does: size, image CRC with both CRC fields read as zero, record CRC.
-FirmwareImage with_record(FirmwareImage image, uint16_t mcu = 0x413) {
-  const size_t at = FirmwareRecord::offset;
-  image.bytes.resize(std::max<size_t>(image.bytes.size(), at + FirmwareRecord::size + 64), 0xFF);
-  std::fill_n(image.bytes.begin() + at, FirmwareRecord::size, 0);
-  put32(image.bytes, at, FirmwareRecord::magic);
-  image.bytes[at + 4] = 1;
-  image.bytes[at + 6] = FirmwareRecord::size;
-  put32(image.bytes, at + 0x08, 0x08000000u);
-  put32(image.bytes, at + 0x0C, static_cast<uint32_t>(image.bytes.size()));
-  image.bytes[at + 0x14] = static_cast<uint8_t>(mcu);
-  image.bytes[at + 0x15] = static_cast<uint8_t>(mcu >> 8);
-  std::memcpy(image.bytes.data() + at + 0x1C, "9.8.7", 5);
-  std::memcpy(image.bytes.data() + at + 0x3C, "test-build", 10);
-  std::memcpy(image.bytes.data() + at + 0x6C, "goniocal-f405", 13);
-  put32(image.bytes, at + 0x10, gp_crc32(image.bytes.data(), image.bytes.size()));
-  put32(image.bytes, at + 0x7C, gp_crc32(image.bytes.data() + at, 0x7C));
-  return image;
-}
 
 class TempDir : public ::testing::Test {
  protected:

@@ -1,0 +1,158 @@
+// `goniocal flash FIRMWARE --port P`: update the rig controller through its ROM bootloader.
+#include <CLI/CLI.hpp>
+#include <chrono>
+#include <cstdio>
+#include <nlohmann/json.hpp>
+#include <thread>
+
+#include "cli/commands.h"
+#include "cli/rig_options.h"
+#include "flash/entry_sequence.h"
+#include "flash/flasher.h"
+#include "io/error.h"
+#include "io/progress.h"
+#include "link/rig_link.h"
+#include "transport/transport.h"
+
+namespace goniocal::cli {
+namespace {
+
+using nlohmann::json;
+
+struct FlashCommandOptions {
+  std::string firmware;
+  RigPortOptions rig;
+  std::string entry = "protocol";
+  std::string lines;
+  std::string bootloader_parity;
+  bool no_start = false;
+  bool no_confirm = false;
+  bool json_output = false;
+};
+
+// Asks the running firmware to jump to the ROM bootloader; returns what it ran before.
+json enter_through_protocol(const FlashCommandOptions& o) {
+  auto rig = open_rig(o.rig);
+  const gp_identify_reply before = rig->identity();
+  rig->enter_bootloader();
+  rig.reset();  // closes the port: the bootloader speaks AN3155 on it from now on
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  return {{"firmware_version", link::text_field(before.firmware_version, sizeof before.firmware_version)},
+          {"build_id", link::text_field(before.build_id, sizeof before.build_id)}};
+}
+
+// After GO the new firmware boots; it must answer IDENTIFY with the version just written.
+json confirm_running(const FlashCommandOptions& o, const flash::FirmwareRecord& record) {
+  std::unique_ptr<link::RigLink> rig;
+  for (int attempt = 0;; ++attempt) {
+    try {
+      rig = open_rig(o.rig);
+      break;
+    } catch (const Error&) {
+      if (attempt == 4) throw;
+      std::this_thread::sleep_for(std::chrono::milliseconds(500));
+    }
+  }
+  const gp_identify_reply id = rig->identity();
+  const std::string version = link::text_field(id.firmware_version, sizeof id.firmware_version);
+  const std::string build = link::text_field(id.build_id, sizeof id.build_id);
+  // IDENTIFY carries 16 characters of the build id; the record keeps up to 47.
+  if (version != record.firmware_version || record.build_id.compare(0, build.size(), build) != 0) {
+    throw Error(ErrorKind::incompatible, "flashing succeeded but the rig now reports firmware " + version + " (" +
+                                             build + "), not the " + record.firmware_version + " (" +
+                                             record.build_id + ") just written: did it boot the old image?");
+  }
+  return {{"firmware_version", version}, {"build_id", build}};
+}
+
+void run_flash(const FlashCommandOptions& o) {
+  const flash::FirmwareImage image = flash::load_firmware_image(o.firmware);
+  flash::FlashOptions options;
+  const flash::FirmwareRecord record = flash::check_image_fits_target(image, options.target);
+  if (!o.json_output) {
+    std::fprintf(stderr, "image: %s, firmware %s (%s), board %s, %zu bytes\n", o.firmware.c_str(),
+                 record.firmware_version.c_str(), record.build_id.c_str(), record.board_name.c_str(),
+                 image.bytes.size());
+  }
+  json out = {{"image", o.firmware},
+              {"image_firmware_version", record.firmware_version},
+              {"image_build_id", record.build_id},
+              {"image_bytes", image.bytes.size()}};
+
+  if (o.entry == "protocol") out["before"] = enter_through_protocol(o);
+  if (o.entry == "lines") {
+    throw Error(ErrorKind::usage,
+                "--entry lines needs modem-control lines, which this build's transport does not drive yet; "
+                "enter the bootloader with --entry protocol, or by BOOT0 + reset and --entry none");
+  }
+
+  transport::SerialSettings serial;
+  serial.baud = o.rig.baud;
+  // AN3155 needs 8E1; a pseudo-terminal cannot carry parity, so an emulator is spoken to 8N1.
+  const bool pty = transport::is_pty(o.rig.port);
+  serial.parity = transport::parse_parity(o.bootloader_parity.empty() ? (pty ? "none" : "even") : o.bootloader_parity);
+  flash::FlashReport report;
+  {
+    auto line = transport::open_transport(o.rig.port, serial);
+    flash::Bootloader bootloader(*line);
+    std::unique_ptr<io::Progress> bar;
+    std::string stage;
+    options.start_after = !o.no_start;
+    options.progress = [&](const flash::FlashProgress& p) {
+      if (o.json_output) return;
+      if (stage != p.stage) {
+        stage = std::string(p.stage);
+        if (bar) bar->restart(stage, p.total);
+        else bar = std::make_unique<io::Progress>(stage, p.total, stage == "erase" ? "sectors" : "bytes");
+      }
+      bar->update(p.done);
+    };
+    report = flash::flash_image(bootloader, image, options);
+  }
+  json sectors = json::array();
+  for (uint16_t s : report.sectors_erased) sectors.push_back(s);
+  out["sectors_erased"] = sectors;
+  out["bytes_written"] = report.bytes_written;
+  out["bytes_verified"] = report.bytes_verified;
+  char pid[8];
+  std::snprintf(pid, sizeof pid, "0x%03x", report.bootloader.product_id);
+  out["product_id"] = pid;
+  out["bootloader_version"] = std::to_string(report.bootloader.version >> 4) + "." +
+                              std::to_string(report.bootloader.version & 0xF);
+  out["started"] = !o.no_start;
+  if (!o.no_start && !o.no_confirm) out["after"] = confirm_running(o, record);
+  if (o.json_output) std::printf("%s\n", out.dump(2).c_str());
+  else std::printf("flashed %zu bytes into sectors %s, verified%s\n", image.bytes.size(), sectors.dump().c_str(),
+                   out.contains("after") ? ("; rig runs " + out["after"]["firmware_version"].get<std::string>()).c_str()
+                                         : "");
+}
+
+}  // namespace
+
+void add_flash_commands(CLI::App& app, int& exit_code) {
+  auto o = std::make_shared<FlashCommandOptions>();
+  auto* cmd = app.add_subcommand("flash", "Write a firmware image (.bin, .hex, .elf) into the rig controller");
+  cmd->add_option("firmware", o->firmware, "Firmware image")->required()->check(CLI::ExistingFile);
+  add_rig_port_options(*cmd, o->rig);
+  cmd->add_option("--entry", o->entry,
+                  "How to reach the ROM bootloader: protocol (ask the running firmware), lines (DTR/RTS), "
+                  "none (already there: BOOT0 high and reset)")
+      ->check(CLI::IsMember({"protocol", "lines", "none"}));
+  cmd->add_option("--lines", o->lines, "DTR/RTS sequence for BOOT0/NRST as stm32flash -i, e.g. '-rts&dtr,rts:rts'");
+  cmd->add_option("--bootloader-parity", o->bootloader_parity,
+                  "Parity for the bootloader (default even; none on a pseudo-terminal)")
+      ->check(CLI::IsMember({"none", "even"}));
+  cmd->add_flag("--no-start", o->no_start, "Stay in the bootloader after verifying");
+  cmd->add_flag("--no-confirm", o->no_confirm, "Do not check the new firmware's version over the protocol");
+  cmd->add_flag("--json", o->json_output, "Print the result as JSON");
+  cmd->callback([o, &exit_code] {
+    if (!o->lines.empty()) {
+      flash::parse_entry_sequence(o->lines);  // a bad sequence is a usage error before anything happens
+      o->entry = "lines";
+    }
+    run_flash(*o);
+    exit_code = 0;
+  });
+}
+
+}  // namespace goniocal::cli

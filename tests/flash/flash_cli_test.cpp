@@ -1,0 +1,153 @@
+// `goniocal flash` end to end over a real pty against the ROM bootloader model, and against
+// Debian's stm32flash, a client we did not write.
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "child_process.h"
+#include "stamped_image.h"
+
+namespace goniocal::flash {
+namespace {
+
+using goniocal::testing::ChildProcess;
+using goniocal::testing::run_command;
+using goniocal::testing::TempDir;
+using namespace std::chrono_literals;
+
+const std::filesystem::path tiny = TINY_FIRMWARE_DIR;
+
+std::vector<uint8_t> read_file(const std::filesystem::path& p, size_t n) {
+  std::ifstream in(p, std::ios::binary);
+  std::vector<uint8_t> bytes(n);
+  in.read(reinterpret_cast<char*>(bytes.data()), static_cast<std::streamsize>(n));
+  bytes.resize(static_cast<size_t>(in.gcount()));
+  return bytes;
+}
+
+class FlashCli : public ::testing::Test {
+ protected:
+  // Starts the ROM model on a fresh pty over the chip image `chip_` (kept across restarts).
+  void start_rom(std::vector<std::string> extra = {}) {
+    rom_.reset();
+    std::vector<std::string> argv = {GONIOCAL_STM32ROM, "--flash", chip_.string()};
+    argv.insert(argv.end(), extra.begin(), extra.end());
+    rom_ = std::make_unique<ChildProcess>(argv);
+    auto pty = rom_->wait_for_line("pty ", 10s);
+    ASSERT_TRUE(pty) << "the ROM model did not announce its pty";
+    pty_ = *pty;
+  }
+
+  std::filesystem::path image(const std::string& name, const FirmwareImage& img) {
+    auto p = dir_ / name;
+    save_bin(img, p);
+    return p;
+  }
+
+  goniocal::testing::CommandResult flash(const std::filesystem::path& file, std::vector<std::string> extra = {}) {
+    std::vector<std::string> argv = {GONIOCAL_CLI, "flash", file.string(), "--port", pty_, "--entry", "none",
+                                     "--no-confirm"};
+    argv.insert(argv.end(), extra.begin(), extra.end());
+    return run_command(argv, 120s);
+  }
+
+  TempDir dir_;
+  std::filesystem::path chip_ = dir_ / "chip.img";
+  std::unique_ptr<ChildProcess> rom_;
+  std::string pty_;
+  FirmwareImage tiny_ = load_firmware_image(tiny / "tiny.bin");
+};
+
+TEST_F(FlashCli, WritesVerifiesAndStartsAnImageSpanningSeveralSectors) {
+  start_rom();
+  const FirmwareImage img = with_record(with_payload(tiny_, 70 * 1024, 1));  // sectors 0..4
+  auto r = flash(image("fw.bin", img), {"--json"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  auto out = nlohmann::json::parse(r.out);
+  EXPECT_EQ(out["sectors_erased"], nlohmann::json({0, 1, 2, 3, 4}));
+  EXPECT_EQ(out["bytes_verified"], img.bytes.size());
+  EXPECT_EQ(out["product_id"], "0x413");
+  EXPECT_TRUE(rom_->wait_for_line("go 0x08000000", 10s)) << "GO to the image's start";
+  EXPECT_EQ(read_file(chip_, img.bytes.size()), img.bytes) << "the chip holds the image byte for byte";
+}
+
+TEST_F(FlashCli, BadImagesAreRefusedBeforeAnythingIsErased) {
+  start_rom();
+  const FirmwareImage old = with_record(tiny_);
+  ASSERT_EQ(flash(image("old.bin", old)).exit_code, 0);
+  ASSERT_TRUE(rom_->wait_for_line("go ", 10s));
+
+  FirmwareImage corrupted = with_record(with_payload(tiny_, 4096, 2));
+  corrupted.bytes[3000] ^= 0x40;
+  auto r = flash(image("corrupt.bin", corrupted));
+  EXPECT_EQ(r.exit_code, 6) << r.err;
+  EXPECT_NE(r.err.find("corrupted"), std::string::npos) << r.err;
+
+  r = flash(image("f42x.bin", with_record(tiny_, 0x419)));
+  EXPECT_EQ(r.exit_code, 6) << r.err;
+  EXPECT_NE(r.err.find("built for MCU 0x419"), std::string::npos) << r.err;
+
+  r = flash(image("huge.bin", with_record(with_payload(tiny_, 1024 * 1024 + 256, 3))));
+  EXPECT_EQ(r.exit_code, 6) << r.err;
+  EXPECT_NE(r.err.find("the flash holds"), std::string::npos) << r.err;
+
+  r = flash(dir_ / "missing.bin");
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+
+  EXPECT_EQ(read_file(chip_, old.bytes.size()), old.bytes) << "a refused image must not touch the flash";
+}
+
+TEST_F(FlashCli, ALinkThatDropsBytesMidWriteFailsClearlyAndFlashingAgainRecovers) {
+  const FirmwareImage img = with_record(with_payload(tiny_, 40 * 1024, 4));
+  start_rom({"--drop-rx-after", "9000"});
+  auto r = flash(image("fw.bin", img));
+  EXPECT_EQ(r.exit_code, 5) << r.err;
+  EXPECT_NE(r.err.find("WRITE_MEMORY"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("bootloader can always be entered again"), std::string::npos) << r.err;
+  EXPECT_NE(read_file(chip_, img.bytes.size()), img.bytes);
+
+  start_rom();  // the person resets the board into its bootloader and runs flash once more
+  r = flash(image("fw.bin", img));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(read_file(chip_, img.bytes.size()), img.bytes);
+}
+
+TEST_F(FlashCli, Stm32flashAndOurFlasherAgreeOnTheChip) {
+  if (std::string(STM32FLASH).empty()) GTEST_SKIP() << "stm32flash not installed (tools/setup installs it)";
+  start_rom();
+  const FirmwareImage theirs = with_record(with_payload(tiny_, 20 * 1024, 5));
+  auto r = run_command({STM32FLASH, "-m", "8n1", "-w", image("theirs.bin", theirs).string(), "-v", pty_}, 120s);
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  EXPECT_EQ(read_file(chip_, theirs.bytes.size()), theirs.bytes);
+
+  // ...and what ours writes, stm32flash reads back the same.
+  const FirmwareImage ours = with_record(with_payload(tiny_, 24 * 1024, 6));
+  r = flash(image("ours.bin", ours), {"--no-start"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  auto back = dir_ / "back.bin";
+  r = run_command({STM32FLASH, "-m", "8n1", "-r", back.string(), "-S",
+                   "0x08000000:" + std::to_string(ours.bytes.size()), pty_},
+                  120s);
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  EXPECT_EQ(read_file(back, ours.bytes.size() + 1), ours.bytes);
+}
+
+TEST_F(FlashCli, AReadProtectedChipSaysSo) {
+  start_rom({"--read-protected"});
+  auto r = flash(image("fw.bin", with_record(tiny_)));
+  EXPECT_EQ(r.exit_code, 5) << r.err;
+  EXPECT_NE(r.err.find("refused (NACK)"), std::string::npos) << r.err;
+}
+
+TEST_F(FlashCli, NoBootloaderOnThePortIsAClearError) {
+  auto r = flash(image("fw.bin", with_record(tiny_)), {});
+  EXPECT_EQ(r.exit_code, 2) << "empty --port is a usage error" << r.err;
+  pty_ = "/dev/does-not-exist";
+  r = flash(image("fw.bin", with_record(tiny_)));
+  EXPECT_EQ(r.exit_code, 4) << r.err;
+  EXPECT_NE(r.err.find("does not exist"), std::string::npos) << r.err;
+}
+
+}  // namespace
+}  // namespace goniocal::flash
