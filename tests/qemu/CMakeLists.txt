@@ -33,9 +33,12 @@ goniocal_add_script_test(move_refused_before_homing qemu
   TIMEOUT 90)
 
 # The real host CLI against the image: `goniocal rig info --port tcp://127.0.0.1:PORT --json`.
+# The generous reply timeout covers the guest's boot on a loaded machine (bytes the host sends
+# before the firmware enabled USART1 are dropped, as on the chip, and LINK_RESET is resent).
 if(TARGET goniocal)
   goniocal_add_script_test(rig_info_cli qemu
     COMMAND ${run_qemu} ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_rig_info.py
             --image ${stm32_bin} -- $<TARGET_FILE:goniocal> rig info --port tcp://127.0.0.1:{port} --json
+            --timeout-ms 15000
     TIMEOUT 90)
 endif()

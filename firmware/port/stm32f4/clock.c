@@ -6,9 +6,10 @@
 #include "board.h"
 #include "stm32f405_regs.h"
 
-/* HSE start-up takes up to a few ms; ST's own limit is 100 ms. At 16 MHz HSI one poll iteration
- * costs a few cycles, so this bound is well above 100 ms and still finite. */
-enum { READY_POLL_LIMIT = 2000000 };
+/* HSE start-up takes a few ms; ST's own limit is 100 ms. At 16 MHz HSI one poll iteration costs
+ * 6..8 cycles, so this bound is 150..200 ms: above ST's limit, and short enough that a board
+ * without a working crystal (or QEMU) is up on HSI quickly. */
+enum { READY_POLL_LIMIT = 400000 };
 
 /* VCO input 2 MHz (RM0090 recommends 2 MHz to limit PLL jitter), VCO 336 MHz,
  * SYSCLK = VCO/2 = 168 MHz, 48 MHz domain = VCO/7. */
