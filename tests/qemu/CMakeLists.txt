@@ -31,6 +31,9 @@ goniocal_add_script_test(resync_after_garbage qemu
 goniocal_add_script_test(move_refused_before_homing qemu
   COMMAND ${run_qemu} $<TARGET_FILE:qemu_rig_probe> --port {port} --image ${stm32_bin} --try-move
   TIMEOUT 90)
+goniocal_add_script_test(new_session_after_reconnect qemu
+  COMMAND ${run_qemu} $<TARGET_FILE:qemu_rig_probe> --port {port} --image ${stm32_bin} --reconnect
+  TIMEOUT 90)
 
 # The real host CLI against the image: `goniocal rig info --port tcp://127.0.0.1:PORT --json`.
 # The generous reply timeout covers the guest's boot on a loaded machine (bytes the host sends

@@ -2,12 +2,14 @@
  * USART1) with the real protocol library, and checks IDENTIFY and GET_STATUS against the image's
  * own version record (whose size and CRC stamps it checks first).
  *
- *   qemu_rig_probe --port N --image image.bin [--garbage BYTES] [--try-move] [--timeout-ms MS]
+ *   qemu_rig_probe --port N --image image.bin [--garbage BYTES] [--try-move] [--reconnect]
+ *                  [--timeout-ms MS]
  *
  * --garbage sends that many pseudo-random bytes once the session is up (bytes sent while the
  * guest still boots are dropped by the USART, as on the chip), so the firmware must resynchronise
  * before it can answer. --try-move also sends a MOVE, which an unhomed rig must refuse with
- * NOT_HOMED. Exit 0 when every check passes, 1 with a message naming the failed check. */
+ * NOT_HOMED. --reconnect closes the connection and runs the exchange again on a new one and a new
+ * link session. Exit 0 when every check passes, 1 with a message naming the failed check. */
 #define _POSIX_C_SOURCE 200809L
 #include <arpa/inet.h>
 #include <errno.h>
@@ -193,35 +195,70 @@ static void send_garbage(int fd, long count) {
   }
 }
 
-int main(int argc, char **argv) {
-  int port = 0;
-  const char *image = NULL;
-  long garbage = 0;
-  long timeout_ms = 20000;
-  int try_move = 0;
-  for (int i = 1; i < argc; i += 2) {
+typedef struct {
+  int port;
+  const char *image;
+  long garbage;
+  long timeout_ms;
+  int try_move;
+  int reconnect;
+} probe_options;
+
+static probe_options parse_options(int argc, char **argv) {
+  probe_options options = {0, NULL, 0, 20000, 0, 0};
+  for (int i = 1; i < argc; ++i) {
     if (strcmp(argv[i], "--try-move") == 0) {
-      try_move = 1;
-      --i; /* a flag without a value */
+      options.try_move = 1;
+      continue;
+    }
+    if (strcmp(argv[i], "--reconnect") == 0) {
+      options.reconnect = 1;
       continue;
     }
     if (i + 1 >= argc) fail("option %s needs a value", argv[i]);
-    if (strcmp(argv[i], "--port") == 0) port = atoi(argv[i + 1]);
-    else if (strcmp(argv[i], "--image") == 0) image = argv[i + 1];
-    else if (strcmp(argv[i], "--garbage") == 0) garbage = atol(argv[i + 1]);
-    else if (strcmp(argv[i], "--timeout-ms") == 0) timeout_ms = atol(argv[i + 1]);
-    else fail("unknown option %s", argv[i]);
+    const char *value = argv[++i];
+    if (strcmp(argv[i - 1], "--port") == 0) options.port = atoi(value);
+    else if (strcmp(argv[i - 1], "--image") == 0) options.image = value;
+    else if (strcmp(argv[i - 1], "--garbage") == 0) options.garbage = atol(value);
+    else if (strcmp(argv[i - 1], "--timeout-ms") == 0) options.timeout_ms = atol(value);
+    else fail("unknown option %s", argv[i - 1]);
   }
-  if (port <= 0 || port > 65535 || !image) {
+  if (options.port <= 0 || options.port > 65535 || !options.image) {
     fail("usage: qemu_rig_probe --port N --image image.bin [--garbage BYTES] [--try-move] "
-         "[--timeout-ms MS]");
+         "[--reconnect] [--timeout-ms MS]");
   }
-  const build_info_record record = read_record(image);
-  const uint32_t deadline = now_ms() + (uint32_t)timeout_ms;
+  return options;
+}
 
-  probe p;
+static void check_identify(const gp_identify_reply *identify, const build_info_record *record) {
+  if (identify->protocol_major != GP_PROTOCOL_VERSION_MAJOR) {
+    fail("IDENTIFY protocol %u.%u, this host speaks %u", identify->protocol_major,
+         identify->protocol_minor, GP_PROTOCOL_VERSION_MAJOR);
+  }
+  if (identify->message_table_hash != gp_message_table_hash()) {
+    fail("IDENTIFY message table hash 0x%08x differs from the host's 0x%08x",
+         identify->message_table_hash, gp_message_table_hash());
+  }
+  if (identify->axis_count != GP_AXIS_COUNT) fail("IDENTIFY axis_count %u", identify->axis_count);
+  /* The board image, not the emulator: it can enter the ROM bootloader and is no simulation. */
+  const uint32_t caps = identify->capabilities;
+  if ((caps & GP_CAP_EMULATED) || !(caps & GP_CAP_BOOTLOADER)) {
+    fail("IDENTIFY capabilities 0x%08x: expected BOOTLOADER and not EMULATED", caps);
+  }
+  expect_text("firmware_version", identify->firmware_version, sizeof identify->firmware_version,
+              record->firmware_version);
+  expect_text("build_id", identify->build_id, sizeof identify->build_id, record->build_id);
+  expect_text("board_name", identify->board_name, sizeof identify->board_name,
+              record->board_name);
+}
+
+/* One TCP connection, one link session: handshake, IDENTIFY, GET_STATUS (and the options'
+ * extras). Returns the MCU's uptime. */
+static uint64_t run_session(const probe_options *options, const build_info_record *record,
+                            long garbage, uint32_t deadline) {
+  static probe p; /* large (the transmit window); one session at a time */
   memset(&p, 0, sizeof p);
-  p.fd = connect_to(port);
+  p.fd = connect_to(options->port);
   gp_link_config config;
   memset(&config, 0, sizeof config); /* defaults: RTO, retransmits; the host never holds */
   config.tx = on_tx;
@@ -237,31 +274,14 @@ int main(int argc, char **argv) {
   gp_identify_reply identify;
   request(&p, GP_MSG_IDENTIFY, NULL, NULL, &gp_identify_reply_layout, &identify, GP_STATUS_OK,
           deadline);
-  if (identify.protocol_major != GP_PROTOCOL_VERSION_MAJOR) {
-    fail("IDENTIFY protocol %u.%u, this host speaks %u", identify.protocol_major,
-         identify.protocol_minor, GP_PROTOCOL_VERSION_MAJOR);
-  }
-  if (identify.message_table_hash != gp_message_table_hash()) {
-    fail("IDENTIFY message table hash 0x%08x differs from the host's 0x%08x",
-         identify.message_table_hash, gp_message_table_hash());
-  }
-  if (identify.axis_count != GP_AXIS_COUNT) fail("IDENTIFY axis_count %u", identify.axis_count);
-  /* The board image, not the emulator: it can enter the ROM bootloader and is no simulation. */
-  if ((identify.capabilities & GP_CAP_EMULATED) || !(identify.capabilities & GP_CAP_BOOTLOADER)) {
-    fail("IDENTIFY capabilities 0x%08x: expected BOOTLOADER and not EMULATED", identify.capabilities);
-  }
-  expect_text("firmware_version", identify.firmware_version, sizeof identify.firmware_version,
-              record.firmware_version);
-  expect_text("build_id", identify.build_id, sizeof identify.build_id, record.build_id);
-  expect_text("board_name", identify.board_name, sizeof identify.board_name, record.board_name);
+  check_identify(&identify, record);
 
   gp_status_reply status;
   request(&p, GP_MSG_GET_STATUS, NULL, NULL, &gp_status_reply_layout, &status, GP_STATUS_OK,
           deadline);
   if (status.state != GP_STATE_UNHOMED) {
-    fail("GET_STATUS state %s right after boot, expected %s (fault %s)",
-         gp_state_name(status.state), gp_state_name(GP_STATE_UNHOMED),
-         gp_fault_name(status.fault_cause));
+    fail("GET_STATUS state %s, expected %s (fault %s)", gp_state_name(status.state),
+         gp_state_name(GP_STATE_UNHOMED), gp_fault_name(status.fault_cause));
   }
   for (unsigned axis = 0; axis < GP_AXIS_COUNT; ++axis) {
     if (status.axis_flags[axis] & GP_AXIS_HOMED) fail("axis %u reports homed after boot", axis);
@@ -271,7 +291,7 @@ int main(int argc, char **argv) {
     fail("sent %ld garbage bytes but the MCU counted no framing or CRC error", garbage);
   }
 
-  if (try_move) {
+  if (options->try_move) {
     /* The core refuses motion before homing; the image must say so over the wire. */
     gp_move_request move = {GP_AXIS_MASK_ALL, GP_MOVE_ABSOLUTE, 0, {1000, -1000}};
     request(&p, GP_MSG_MOVE, &gp_move_request_layout, &move, NULL, NULL, GP_STATUS_NOT_HOMED,
@@ -288,5 +308,24 @@ int main(int argc, char **argv) {
          gp_state_name(status.state), (unsigned long long)status.uptime_ticks, status.crc_errors,
          status.framing_errors, status.duplicates);
   close(p.fd);
+  return status.uptime_ticks;
+}
+
+int main(int argc, char **argv) {
+  const probe_options options = parse_options(argc, argv);
+  const build_info_record record = read_record(options.image);
+  const uint32_t deadline = now_ms() + (uint32_t)options.timeout_ms;
+
+  const uint64_t first_uptime = run_session(&options, &record, options.garbage, deadline);
+  if (options.reconnect) {
+    /* The host goes away mid-session and comes back on a new connection: the firmware must take
+     * the new LINK_RESET as a new session, without rebooting (its uptime keeps counting). */
+    const uint64_t second_uptime = run_session(&options, &record, 0, deadline);
+    if (second_uptime <= first_uptime) {
+      fail("uptime went from %llu to %llu ticks across the reconnect: the MCU restarted",
+           (unsigned long long)first_uptime, (unsigned long long)second_uptime);
+    }
+    printf("reconnect: new session on the running firmware\n");
+  }
   return 0;
 }
