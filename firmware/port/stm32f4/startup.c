@@ -19,11 +19,8 @@ HANDLER(hard_fault_handler);
 HANDLER(bus_fault_handler);
 HANDLER(systick_handler);
 HANDLER(usart1_irq_handler);
-HANDLER(tim1_cc_irq_handler);
 HANDLER(tim1_brk_tim9_irq_handler);
 HANDLER(tim2_irq_handler);
-HANDLER(tim3_irq_handler);
-HANDLER(tim4_irq_handler);
 HANDLER(tim5_irq_handler);
 HANDLER(tim7_irq_handler);
 HANDLER(exti9_5_irq_handler);
@@ -47,11 +44,8 @@ __attribute__((section(".isr_vector"), used)) const vector vector_table[VECTOR_C
     [6] = hard_fault_handler,
     [15] = systick_handler,
     IRQ_VECTOR(IRQ_USART1) = usart1_irq_handler,
-    IRQ_VECTOR(IRQ_TIM1_CC) = tim1_cc_irq_handler,
     IRQ_VECTOR(IRQ_TIM1_BRK_TIM9) = tim1_brk_tim9_irq_handler,
     IRQ_VECTOR(IRQ_TIM2) = tim2_irq_handler,
-    IRQ_VECTOR(IRQ_TIM3) = tim3_irq_handler,
-    IRQ_VECTOR(IRQ_TIM4) = tim4_irq_handler,
     IRQ_VECTOR(IRQ_TIM5) = tim5_irq_handler,
     IRQ_VECTOR(IRQ_TIM7) = tim7_irq_handler,
     IRQ_VECTOR(IRQ_EXTI9_5) = exti9_5_irq_handler,
