@@ -1,5 +1,6 @@
 // `goniocal solve | simulate | report | compare`: the rotary-table calibration front end (issue 4).
 #include <CLI/CLI.hpp>
+#include <cmath>
 #include <cstdio>
 #include <iostream>
 #include <sstream>
@@ -54,7 +55,10 @@ void print_summary(const calib::CalibrationResult& r) {
               r.n_observations, r.n_rejected, r.rms_u_px, r.rms_v_px, r.angular_rms_arcsec);
   for (int i = 0; i < model::kIntrinsicCount; ++i) {
     const auto k = static_cast<size_t>(i);
-    std::printf("  %-3s %16.9g  +- %.3g\n", std::string(model::kIntrinsicNames[k]).c_str(), r.intrinsics[k], r.std[k]);
+    if (std::isfinite(r.std[k]))
+      std::printf("  %-3s %16.9g  +- %.3g\n", std::string(model::kIntrinsicNames[k]).c_str(), r.intrinsics[k], r.std[k]);
+    else
+      std::printf("  %-3s %16.9g  (held)\n", std::string(model::kIntrinsicNames[k]).c_str(), r.intrinsics[k]);
   }
   if (r.t_rc_mm) std::printf("  t_RC [mm] %.3f %.3f %.3f\n", r.t_rc_mm->x(), r.t_rc_mm->y(), r.t_rc_mm->z());
   for (const auto& w : r.warnings) std::printf("warning: %s\n", w.c_str());

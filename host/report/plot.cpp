@@ -12,9 +12,9 @@ namespace goniocal::report {
 
 Canvas::Canvas(int width, int height, double x0, double x1, double y0, double y1, bool y_down, const std::string& title)
     : image_(height, width, CV_8UC3, cv::Scalar(255, 255, 255)),
-      frame_(80, 50, width - 110, height - 110),
+      frame_(80, 70, width - 110, height - 130),
       x0_(x0), x1_(x1), y0_(y0), y1_(y1), y_down_(y_down) {
-  cv::putText(image_, title, {frame_.x, 30}, cv::FONT_HERSHEY_SIMPLEX, 0.7, {0, 0, 0}, 2, cv::LINE_AA);
+  cv::putText(image_, title, {frame_.x, 28}, cv::FONT_HERSHEY_SIMPLEX, 0.7, {0, 0, 0}, 2, cv::LINE_AA);
 }
 
 cv::Point2d Canvas::to_pixel(double x, double y) const {
@@ -36,11 +36,17 @@ void Canvas::axes(const std::string& x_label, const std::string& y_label) {
     text(format_number(y), {5, static_cast<int>(py.y) + 4}, 0.4);
   }
   text(x_label, {frame_.x + frame_.width / 2 - 40, frame_.y + frame_.height + 45}, 0.5);
-  text(y_label, {5, frame_.y - 10}, 0.5);
+  text(y_label, {5, frame_.y - 12}, 0.5);
 }
 
-void Canvas::arrow(double x, double y, double dx_px, double dy_px, const cv::Scalar& color) {
+void Canvas::arrow(double x, double y, double dx_px, double dy_px, const cv::Scalar& color, double max_px) {
   const cv::Point2d a = to_pixel(x, y);
+  const double length = std::hypot(dx_px, dy_px);
+  if (length > max_px) {
+    // Clipped (an outlier): drawn at max_px with a ring so it is not read to scale.
+    dx_px *= max_px / length, dy_px *= max_px / length;
+    cv::circle(image_, a, 4, color, 1, cv::LINE_AA);
+  }
   cv::arrowedLine(image_, a, a + cv::Point2d(dx_px, dy_px), color, 1, cv::LINE_AA, 0, 0.25);
 }
 

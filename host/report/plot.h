@@ -13,7 +13,8 @@ class Canvas {
   Canvas(int width, int height, double x0, double x1, double y0, double y1, bool y_down, const std::string& title);
   cv::Point2d to_pixel(double x, double y) const;
   void axes(const std::string& x_label, const std::string& y_label);
-  void arrow(double x, double y, double dx_px, double dy_px, const cv::Scalar& color);  // dx, dy in canvas pixels
+  // dx, dy in canvas pixels; longer arrows are clipped to max_px and ringed.
+  void arrow(double x, double y, double dx_px, double dy_px, const cv::Scalar& color, double max_px = 1e9);
   void dot(double x, double y, double radius_px, const cv::Scalar& color, bool filled = true);
   void line(double xa, double ya, double xb, double yb, const cv::Scalar& color, int thickness = 1);
   void text(const std::string& s, cv::Point at, double scale = 0.5, const cv::Scalar& color = {0, 0, 0});

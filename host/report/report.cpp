@@ -42,9 +42,9 @@ cv::Mat spots_plot(const CalibrationResult& r) {
 cv::Mat residuals_image_plot(const CalibrationResult& r) {
   Canvas c(900, 900, 0, r.camera.width, 0, r.camera.height, true, "Residuals over the image (predicted - observed)");
   const double scale = arrow_scale(r, 25);
-  for (const auto& o : r.residuals) c.arrow(o.u, o.v, o.du * scale, o.dv * scale, o.rejected ? kRejected : kAccepted);
+  for (const auto& o : r.residuals) c.arrow(o.u, o.v, o.du * scale, o.dv * scale, o.rejected ? kRejected : kAccepted, 60);
   c.axes("u [px]", "v [px]");
-  c.legend("arrow of 25 px = " + format_number(25 / scale, 2) + " px residual", 0);
+  c.legend("arrow of 25 px = " + format_number(25 / scale, 2) + " px residual; red ringed: rejected, clipped", 0);
   c.legend("RMS u " + format_number(r.rms_u_px, 3) + " px, v " + format_number(r.rms_v_px, 3) + " px", 1);
   return c.image();
 }
@@ -56,9 +56,9 @@ cv::Mat residuals_table_plot(const CalibrationResult& r) {
   Canvas c(900, 900, lo - pad, hi + pad, lo - pad, hi + pad, false, "Residuals over the table grid");
   const double scale = arrow_scale(r, 15);
   for (const auto& o : r.residuals)
-    c.arrow(o.phi_deg, o.psi_deg, o.du * scale, o.dv * scale, o.rejected ? kRejected : kAccepted);
+    c.arrow(o.phi_deg, o.psi_deg, o.du * scale, o.dv * scale, o.rejected ? kRejected : kAccepted, 40);
   c.axes("phi (inner axis) [deg]", "psi (outer axis) [deg]");
-  c.legend("arrow of 15 px = " + format_number(15 / scale, 2) + " px residual (u right, v down)", 0);
+  c.legend("arrow of 15 px = " + format_number(15 / scale, 2) + " px residual (u right, v down); red: rejected", 0);
   return c.image();
 }
 

@@ -1,3 +1,5 @@
 goniocal_add_gtest(solver_tests solver
   SOURCES conventions_test.cpp model_test.cpp observations_test.cpp solve_test.cpp uncertainty_test.cpp
   LIBS goniocal_calib Ceres::ceres)
+goniocal_add_script_test(cli solver
+  COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:goniocal> ${PROJECT_SOURCE_DIR})
