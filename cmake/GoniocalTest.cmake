@@ -1,7 +1,7 @@
 # goniocal_add_gtest(NAME AREA SOURCES... [LIBS ...] [TIMEOUT s] [LABELS ...])
 # Each test case becomes a CTest test named AREA.Suite.Case, so `ctest -R AREA` runs one area.
 include(GoogleTest)
-set(GONIOCAL_TEST_AREAS protocol firmware qemu emulator solver spot camera chessboard e2e resume flash fault fuzz link cli)
+set(GONIOCAL_TEST_AREAS protocol firmware qemu emulator solver spot camera chessboard e2e resume flash fault fuzz link cli acquisition)
 
 function(goniocal_add_gtest name area)
   cmake_parse_arguments(ARG "" "TIMEOUT" "SOURCES;LIBS;LABELS" ${ARGN})

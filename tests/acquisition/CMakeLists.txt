@@ -1,0 +1,2 @@
+goniocal_add_gtest(acquisition_plan_test acquisition SOURCES plan_test.cpp LIBS goniocal_acquisition)
+goniocal_add_gtest(resume_journal_test resume SOURCES journal_test.cpp LIBS goniocal_acquisition goniocal_test_support)
