@@ -34,6 +34,13 @@ goniocal_add_script_test(move_refused_before_homing qemu
 goniocal_add_script_test(new_session_after_reconnect qemu
   COMMAND ${run_qemu} $<TARGET_FILE:qemu_rig_probe> --port {port} --image ${stm32_bin} --reconnect
   TIMEOUT 90)
+# The same image with one flash byte inverted must never start (boot-time CRC check): it waits in
+# the ROM bootloader (absent in QEMU, where the jump faults and resets) and never answers.
+goniocal_add_script_test(corrupted_image_does_not_run qemu
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/run_qemu.py
+          --qemu ${GONIOCAL_QEMU_SYSTEM_ARM} --elf ${stm32_elf} --timeout 60 --corrupt-last-byte --
+          $<TARGET_FILE:qemu_rig_probe> --port {port} --image ${stm32_bin} --expect-no-link-ms 4000
+  TIMEOUT 90)
 
 # The real host CLI against the image: `goniocal rig info --port tcp://127.0.0.1:PORT --json`.
 # The generous reply timeout covers the guest's boot on a loaded machine (bytes the host sends

@@ -3,13 +3,14 @@
  * own version record (whose size and CRC stamps it checks first).
  *
  *   qemu_rig_probe --port N --image image.bin [--garbage BYTES] [--try-move] [--reconnect]
- *                  [--timeout-ms MS]
+ *                  [--expect-no-link-ms MS] [--timeout-ms MS]
  *
  * --garbage sends that many pseudo-random bytes once the session is up (bytes sent while the
  * guest still boots are dropped by the USART, as on the chip), so the firmware must resynchronise
  * before it can answer. --try-move also sends a MOVE, which an unhomed rig must refuse with
  * NOT_HOMED. --reconnect closes the connection and runs the exchange again on a new one and a new
- * link session. Exit 0 when every check passes, 1 with a message naming the failed check. */
+ * link session. --expect-no-link-ms MS inverts the check for an image that must not run: pass
+ * when no session comes up within MS. Exit 0 when every check passes, 1 with a message naming the failed check. */
 #define _POSIX_C_SOURCE 200809L
 #include <arpa/inet.h>
 #include <errno.h>
@@ -202,10 +203,11 @@ typedef struct {
   long timeout_ms;
   int try_move;
   int reconnect;
+  long expect_no_link_ms; /* > 0: pass only if no session comes up within this time */
 } probe_options;
 
 static probe_options parse_options(int argc, char **argv) {
-  probe_options options = {0, NULL, 0, 20000, 0, 0};
+  probe_options options = {0, NULL, 0, 20000, 0, 0, 0};
   for (int i = 1; i < argc; ++i) {
     if (strcmp(argv[i], "--try-move") == 0) {
       options.try_move = 1;
@@ -221,11 +223,12 @@ static probe_options parse_options(int argc, char **argv) {
     else if (strcmp(argv[i - 1], "--image") == 0) options.image = value;
     else if (strcmp(argv[i - 1], "--garbage") == 0) options.garbage = atol(value);
     else if (strcmp(argv[i - 1], "--timeout-ms") == 0) options.timeout_ms = atol(value);
+    else if (strcmp(argv[i - 1], "--expect-no-link-ms") == 0) options.expect_no_link_ms = atol(value);
     else fail("unknown option %s", argv[i - 1]);
   }
   if (options.port <= 0 || options.port > 65535 || !options.image) {
     fail("usage: qemu_rig_probe --port N --image image.bin [--garbage BYTES] [--try-move] "
-         "[--reconnect] [--timeout-ms MS]");
+         "[--reconnect] [--expect-no-link-ms MS] [--timeout-ms MS]");
   }
   return options;
 }
@@ -254,20 +257,45 @@ static void check_identify(const gp_identify_reply *identify, const build_info_r
 
 /* One TCP connection, one link session: handshake, IDENTIFY, GET_STATUS (and the options'
  * extras). Returns the MCU's uptime. */
-static uint64_t run_session(const probe_options *options, const build_info_record *record,
-                            long garbage, uint32_t deadline) {
-  static probe p; /* large (the transmit window); one session at a time */
-  memset(&p, 0, sizeof p);
-  p.fd = connect_to(options->port);
+static void open_link(probe *p, int port) {
+  memset(p, 0, sizeof *p);
+  p->fd = connect_to(port);
   gp_link_config config;
   memset(&config, 0, sizeof config); /* defaults: RTO, retransmits; the host never holds */
   config.tx = on_tx;
   config.deliver = on_deliver;
-  config.user = &p;
-  config.tx_slots = p.slots;
+  config.user = p;
+  config.tx_slots = p->slots;
   config.tx_slot_count = WINDOW;
-  gp_link_init(&p.link, &config);
-  gp_link_connect(&p.link, now_ms() ^ (uint32_t)getpid(), now_ms());
+  gp_link_init(&p->link, &config);
+  gp_link_connect(&p->link, now_ms() ^ (uint32_t)getpid(), now_ms());
+}
+
+/* For an image that must not run: the connection is accepted (QEMU is up) but no LINK_RESET_ACK
+ * comes back within wait_ms. */
+static void expect_no_link(int port, long wait_ms) {
+  static probe p;
+  open_link(&p, port);
+  const uint32_t until = now_ms() + (uint32_t)wait_ms;
+  while ((int32_t)(until - now_ms()) > 0) {
+    struct pollfd pfd = {p.fd, POLLIN, 0};
+    if (poll(&pfd, 1, 10) > 0) {
+      uint8_t buffer[512];
+      ssize_t got = recv(p.fd, buffer, sizeof buffer, 0);
+      if (got == 0) fail("QEMU closed the connection");
+      if (got > 0) gp_link_receive(&p.link, buffer, (size_t)got, now_ms());
+    }
+    gp_link_poll(&p.link, now_ms());
+    if (link_up(&p)) fail("the image answered LINK_RESET: it runs although it should not");
+  }
+  printf("no session within %ld ms, as expected\n", wait_ms);
+  close(p.fd);
+}
+
+static uint64_t run_session(const probe_options *options, const build_info_record *record,
+                            long garbage, uint32_t deadline) {
+  static probe p; /* large (the transmit window); one session at a time */
+  open_link(&p, options->port);
   run_until(&p, link_up, deadline, "the link to come up (LINK_RESET_ACK)");
   send_garbage(p.fd, garbage);
 
@@ -315,6 +343,10 @@ int main(int argc, char **argv) {
   const probe_options options = parse_options(argc, argv);
   const build_info_record record = read_record(options.image);
   const uint32_t deadline = now_ms() + (uint32_t)options.timeout_ms;
+  if (options.expect_no_link_ms > 0) {
+    expect_no_link(options.port, options.expect_no_link_ms);
+    return 0;
+  }
 
   const uint64_t first_uptime = run_session(&options, &record, options.garbage, deadline);
   if (options.reconnect) {
