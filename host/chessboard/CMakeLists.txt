@@ -6,8 +6,9 @@ add_library(goniocal_chessboard STATIC
   corner_response.cpp
   refine.cpp
   detect.cpp
+  calibrate.cpp
 )
 target_include_directories(goniocal_chessboard PUBLIC ${PROJECT_SOURCE_DIR}/host)
 target_include_directories(goniocal_chessboard SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
-target_link_libraries(goniocal_chessboard PUBLIC goniocal_io ${OpenCV_LIBS} PRIVATE nlohmann_json::nlohmann_json)
+target_link_libraries(goniocal_chessboard PUBLIC goniocal_io goniocal_calib ${OpenCV_LIBS} PRIVATE nlohmann_json::nlohmann_json)
 goniocal_warnings(goniocal_chessboard)

@@ -5,6 +5,11 @@
 #include <string>
 #include <vector>
 
+#include <chrono>
+#include <nlohmann/json.hpp>
+
+#include "chessboard/calibrate.h"
+#include "chessboard/detect.h"
 #include "chessboard/pattern.h"
 #include "cli/commands.h"
 #include "io/atomic_file.h"
@@ -58,10 +63,176 @@ void add_pattern_command(CLI::App& app, int& exit_code) {
   });
 }
 
+chessboard::Refinement parse_refinement(const std::string& text) {
+  if (text == "edge") return chessboard::Refinement::edge_model;
+  if (text == "forstner") return chessboard::Refinement::forstner;
+  throw Error(ErrorKind::usage, "--refinement: expected edge or forstner, got '" + text + "'");
+}
+
+nlohmann::ordered_json corner_json(const chessboard::DetectedCorner& c, bool with_id) {
+  nlohmann::ordered_json j;
+  if (with_id) j["id"] = c.id;
+  j["x"] = c.position.x;
+  j["y"] = c.position.y;
+  if (c.sigma > 0) j["sigma"] = c.sigma;
+  return j;
+}
+
+// One image's result in the documented form: {image, status, reason, corners, origin, bars}.
+nlohmann::ordered_json detection_json(const std::string& image, const chessboard::Detection& det,
+                                      const std::string& status, double millis) {
+  nlohmann::ordered_json j;
+  j["image"] = image;
+  j["status"] = status;
+  j["reason"] = det.reason;
+  nlohmann::ordered_json corners = nlohmann::ordered_json::array();
+  for (const auto& c : det.corners) corners.push_back(corner_json(c, true));
+  j["corners"] = corners;
+  j["origin"] = det.origin ? corner_json(*det.origin, false) : nlohmann::ordered_json();
+  nlohmann::ordered_json bars = nlohmann::ordered_json::array();
+  for (const auto& b : det.bars) {
+    cv::Point2f v[4];
+    b.rect.points(v);
+    nlohmann::ordered_json pts = nlohmann::ordered_json::array();
+    for (const auto& p : v) pts.push_back({p.x, p.y});
+    bars.push_back({{"name", b.name}, {"centre", {b.rect.center.x, b.rect.center.y}}, {"corners", pts}});
+  }
+  j["bars"] = bars;
+  if (det.order_ambiguous) j["order_ambiguous"] = true;
+  if (!det.note.empty()) j["note"] = det.note;
+  j["milliseconds"] = millis;
+  return j;
+}
+
+void add_detect_command(CLI::App& parent, int& exit_code) {
+  struct Options {
+    std::vector<std::string> images;
+    std::string board = "improved";
+    std::string refinement = "edge";
+    std::string output;
+    bool json = false;
+  };
+  auto opts = std::make_shared<Options>();
+  auto* cmd = parent.add_subcommand("detect", "Find and number the board's corners in images");
+  cmd->add_option("images", opts->images, "image files (8- or 16-bit grey or colour)")->required();
+  cmd->add_option("--board", opts->board,
+                  "improved[:COLSxROWS[:SQUARE_MM]] (squares) or plain:COLSxROWS[:SQUARE_MM] "
+                  "(inner corners)")
+      ->capture_default_str();
+  cmd->add_option("--refinement", opts->refinement, "sub-pixel method: edge or forstner")
+      ->capture_default_str();
+  cmd->add_option("-o,--output", opts->output, "write the JSON here instead of stdout");
+  cmd->add_flag("--json", opts->json, "print JSON (always when -o is given)");
+  cmd->callback([opts, &exit_code] {
+    chessboard::BoardSpec board = chessboard::parse_board_spec(opts->board);
+    chessboard::DetectorOptions options;
+    options.refinement = parse_refinement(opts->refinement);
+    nlohmann::ordered_json all = nlohmann::ordered_json::array();
+    bool unreadable = false;
+    for (const std::string& path : opts->images) {
+      chessboard::Detection det;
+      std::string status;
+      auto start = std::chrono::steady_clock::now();
+      try {
+        cv::Mat image = chessboard::load_grey_image(path);
+        det = chessboard::detect_board(image, board, options);
+        status = det.ok ? "ok" : "rejected";
+      } catch (const Error& e) {
+        if (e.kind() != ErrorKind::bad_input) throw;
+        det.reason = e.what();
+        status = "error";
+        unreadable = true;
+      }
+      double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+      all.push_back(detection_json(path, det, status, ms));
+      if (!opts->json && opts->output.empty()) {
+        std::printf("%s: %s%s%s (%zu corners, %.0f ms)\n", path.c_str(), status.c_str(),
+                    det.reason.empty() ? "" : ": ", det.reason.c_str(), det.corners.size(), ms);
+      }
+    }
+    std::string text = all.dump(2) + "\n";
+    if (!opts->output.empty()) {
+      io::write_file_atomically(opts->output, text);
+    } else if (opts->json) {
+      std::fputs(text.c_str(), stdout);
+    }
+    exit_code = unreadable ? static_cast<int>(ErrorKind::bad_input) : 0;
+  });
+}
+
+void add_calibrate_command(CLI::App& parent, int& exit_code);
+
 }  // namespace
 
 void add_chessboard_commands(CLI::App& app, int& exit_code) {
   add_pattern_command(app, exit_code);
+  auto* chessboard = app.add_subcommand("chessboard", "Detect and calibrate from chessboards");
+  chessboard->require_subcommand(1);
+  add_detect_command(*chessboard, exit_code);
+  add_calibrate_command(*chessboard, exit_code);
 }
 
+}  // namespace goniocal::cli
+
+namespace goniocal::cli {
+namespace {
+
+void add_calibrate_command(CLI::App& parent, int& exit_code) {
+  struct Options {
+    std::vector<std::string> images;
+    std::string board = "improved";
+    std::string output = "RESULT.json";
+    std::string export_opencv, export_mrcal;
+    bool json = false;
+  };
+  auto opts = std::make_shared<Options>();
+  auto* cmd = parent.add_subcommand(
+      "calibrate", "Zhang calibration from board images: RESULT.json like the rotary solver's");
+  cmd->add_option("images", opts->images, "image files of the board")->required();
+  cmd->add_option("--board", opts->board, "as for detect; the square size is needed")
+      ->capture_default_str();
+  cmd->add_option("-o,--output", opts->output, "RESULT.json to write")->capture_default_str();
+  cmd->add_option("--export-opencv", opts->export_opencv, "also write an OpenCV FileStorage YAML");
+  cmd->add_option("--export-mrcal", opts->export_mrcal, "also write a mrcal .cameramodel");
+  cmd->add_flag("--json", opts->json, "print RESULT.json to stdout too");
+  cmd->callback([opts, &exit_code] {
+    chessboard::BoardSpec board = chessboard::parse_board_spec(opts->board);
+    std::vector<chessboard::CalibrationView> views;
+    std::vector<std::string> skipped;
+    for (const std::string& path : opts->images) {
+      cv::Mat image = chessboard::load_grey_image(path);
+      chessboard::Detection det = chessboard::detect_board(image, board);
+      if (!det.ok) {
+        skipped.push_back(path + ": " + det.reason);
+        continue;
+      }
+      views.push_back({std::filesystem::path(path).filename().string(), image.size(), det.corners});
+    }
+    chessboard::ZhangCalibration cal = chessboard::calibrate_zhang(views, board);
+    calib::CalibrationResult& result = cal.result;
+    for (const std::string& s : skipped) result.warnings.push_back("view skipped: " + s);
+    if (!opts->export_opencv.empty() || !opts->export_mrcal.empty()) {
+      const calib::OpenCvFit fit = calib::fit_opencv_model(result);
+      result.warnings.push_back("export: " + fit.note);
+      if (!opts->export_opencv.empty()) calib::export_opencv_yaml(result, fit, opts->export_opencv);
+      if (!opts->export_mrcal.empty()) calib::export_mrcal_cameramodel(result, fit, opts->export_mrcal);
+    }
+    calib::write_result_json(opts->output, result);
+    if (opts->json) {
+      std::fputs(calib::result_to_json(result).c_str(), stdout);
+    } else {
+      std::printf("zhang: %zu views (%zu skipped), fx %.3f fy %.3f cx %.3f cy %.3f k1 %.5f, RMS u %.4f v %.4f px\n",
+                  views.size(), skipped.size(), result.intrinsics[model::ax], result.intrinsics[model::ay],
+                  result.intrinsics[model::u0], result.intrinsics[model::v0], result.intrinsics[model::k1],
+                  result.rms_u_px, result.rms_v_px);
+      for (const auto& v : cal.views) {
+        std::printf("  %s: RMS %.4f px%s\n", v.name.c_str(), v.rms_px, v.outlier ? " (outlier, left out)" : "");
+      }
+      std::printf("wrote %s\n", opts->output.c_str());
+    }
+    exit_code = 0;
+  });
+}
+
+}  // namespace
 }  // namespace goniocal::cli

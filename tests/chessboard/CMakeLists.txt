@@ -1,1 +1,5 @@
+goniocal_add_gtest(chessboard_pattern_test chessboard SOURCES pattern_test.cpp
+  LIBS goniocal_chessboard nlohmann_json::nlohmann_json)
 goniocal_add_gtest(chessboard_detect_test chessboard SOURCES detect_test.cpp LIBS goniocal_chessboard)
+goniocal_add_gtest(chessboard_reject_test chessboard SOURCES reject_test.cpp LIBS goniocal_chessboard)
+goniocal_add_gtest(chessboard_calibrate_test chessboard SOURCES calibrate_test.cpp LIBS goniocal_chessboard)
