@@ -3,10 +3,10 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <opencv2/imgproc.hpp>
 
 #include "io/error.h"
 #include "vision/spot_background.h"
+#include "vision/spot_detect.h"
 #include "vision/spot_estimators.h"
 
 namespace goniocal::vision {
@@ -27,60 +27,26 @@ void check_image(const cv::Mat& image, const SpotOptions& options) {
                                           " does not fit the image's pixel type");
 }
 
-// Replaces pixels above `threshold` whose every neighbour is far fainter (hot pixels, one-pixel
-// cosmic-ray hits) by the median of their neighbours and clears them from the mask.
-int remove_isolated_pixels(cv::Mat& work, cv::Mat& mask, double ratio) {
-  std::vector<cv::Point> bright;
-  cv::findNonZero(mask, bright);
-  int removed = 0;
-  for (const cv::Point& p : bright) {
-    const float centre = work.at<float>(p);
-    float neighbours[8];
-    int n = 0;
-    for (int dy = -1; dy <= 1; ++dy)
-      for (int dx = -1; dx <= 1; ++dx) {
-        if (!dx && !dy) continue;
-        const int x = p.x + dx, y = p.y + dy;
-        if (x >= 0 && y >= 0 && x < work.cols && y < work.rows) neighbours[n++] = work.at<float>(y, x);
-      }
-    if (n == 0 || *std::max_element(neighbours, neighbours + n) >= ratio * centre) continue;
-    std::nth_element(neighbours, neighbours + n / 2, neighbours + n);
-    work.at<float>(p) = neighbours[n / 2];
-    mask.at<std::uint8_t>(p) = 0;
-    ++removed;
-  }
-  return removed;
-}
-
-struct Component {
-  cv::Rect box;  // region coordinates
-  int pixels = 0;
-  double peak = 0.0;
-  bool saturated = false;
-};
-
-std::vector<Component> spot_components(const cv::Mat& work, const cv::Mat& raw, const cv::Mat& mask,
-                                       const SpotOptions& options, double noise, int full_scale) {
-  cv::Mat labels, stats, centroids;
-  const int count = cv::connectedComponentsWithStats(mask, labels, stats, centroids, 8, CV_32S);
-  std::vector<Component> accepted;
-  for (int label = 1; label < count; ++label) {
-    Component c;
-    c.box = cv::Rect(stats.at<int>(label, cv::CC_STAT_LEFT), stats.at<int>(label, cv::CC_STAT_TOP),
-                     stats.at<int>(label, cv::CC_STAT_WIDTH), stats.at<int>(label, cv::CC_STAT_HEIGHT));
-    c.pixels = stats.at<int>(label, cv::CC_STAT_AREA);
-    if (c.pixels < options.min_pixels) continue;
-    for (int y = c.box.y; y < c.box.y + c.box.height; ++y)
-      for (int x = c.box.x; x < c.box.x + c.box.width; ++x) {
-        if (labels.at<int>(y, x) != label) continue;
-        c.peak = std::max(c.peak, double(work.at<float>(y, x)));
-        const int value = raw.depth() == CV_8U ? raw.at<std::uint8_t>(y, x) : raw.at<std::uint16_t>(y, x);
-        c.saturated |= value >= full_scale;
-      }
-    if (c.peak >= options.min_snr * noise) accepted.push_back(c);
-  }
-  std::sort(accepted.begin(), accepted.end(), [](const Component& a, const Component& b) { return a.peak > b.peak; });
-  return accepted;
+// Replaces the window's isolated bright pixels (hot pixels, one-pixel cosmic-ray hits beside
+// the spot) by the median of their neighbours, so that no estimator sees them.
+void clean_isolated_pixels(cv::Mat& window, double threshold, double ratio) {
+  const cv::Mat original = window.clone();
+  for (int y = 0; y < window.rows; ++y)
+    for (int x = 0; x < window.cols; ++x) {
+      const float centre = original.at<float>(y, x);
+      if (centre <= threshold) continue;
+      float neighbours[8];
+      int n = 0;
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          const int nx = x + dx, ny = y + dy;
+          if ((dx || dy) && nx >= 0 && ny >= 0 && nx < window.cols && ny < window.rows)
+            neighbours[n++] = original.at<float>(ny, nx);
+        }
+      if (n == 0 || *std::max_element(neighbours, neighbours + n) >= ratio * centre) continue;
+      std::nth_element(neighbours, neighbours + n / 2, neighbours + n);
+      window.at<float>(y, x) = neighbours[n / 2];
+    }
 }
 
 cv::Rect search_region(const cv::Mat& image, const SpotOptions& options) {
@@ -106,22 +72,23 @@ SpotResult measure_region(const cv::Mat& image, cv::Rect region, const SpotOptio
   if (region.area() == 0) return result;  // the prediction lies outside the frame
 
   const cv::Mat raw = image(region);
-  cv::Mat work;
-  raw.convertTo(work, CV_32F);
-  const BackgroundPlane plane = estimate_background(work);
-  subtract_background(work, plane);
+  const BackgroundPlane plane = estimate_background(raw);
   result.noise = plane.noise;
   result.background = plane.at((region.width - 1) / 2.0, (region.height - 1) / 2.0);
   if (plane.level + plane.noise >= full_scale) result.flags |= spot_saturated;  // a white frame
 
-  cv::Mat mask = work > options.detect_sigma * plane.noise;
-  result.hot_pixels_removed = remove_isolated_pixels(work, mask, options.hot_pixel_ratio);
-  const std::vector<Component> spots = spot_components(work, raw, mask, options, plane.noise, full_scale);
+  const double detect_threshold = options.detect_sigma * plane.noise;
+  const Detection detection = detect_components(raw, plane, detect_threshold, options.hot_pixel_ratio, full_scale);
+  result.hot_pixels_removed = detection.isolated_removed;
+  std::vector<SpotComponent> spots;
+  for (const SpotComponent& c : detection.components)
+    if (c.pixels >= options.min_pixels && c.peak >= options.min_snr * plane.noise) spots.push_back(c);
+  std::sort(spots.begin(), spots.end(), [](const SpotComponent& a, const SpotComponent& b) { return a.peak > b.peak; });
   result.candidates = int(spots.size());
   if (spots.empty()) return result;
   result.flags &= ~std::uint32_t(spot_none);
   if (spots.size() > 1) result.flags |= spot_multiple;
-  const Component& spot = spots.front();
+  const SpotComponent& spot = spots.front();
   result.peak = spot.peak;
   result.snr = spot.peak / plane.noise;
   result.pixels = spot.pixels;
@@ -137,7 +104,10 @@ SpotResult measure_region(const cv::Mat& image, cv::Rect region, const SpotOptio
   const int grow = 3 + std::max(spot.box.width, spot.box.height) / 2;
   cv::Rect window_box = cv::Rect(spot.box.x - grow, spot.box.y - grow, spot.box.width + 2 * grow,
                                  spot.box.height + 2 * grow) & local;
-  const cv::Mat window = work(window_box);
+  cv::Mat window;
+  raw(window_box).convertTo(window, CV_32F);
+  subtract_background(window, plane.shifted(window_box.x, window_box.y));
+  clean_isolated_pixels(window, detect_threshold, options.hot_pixel_ratio);
   const cv::Point origin = window_box.tl() + region.tl();
   CentreEstimate centre = thresholded_centroid(window, origin, options.centroid_threshold_sigma * plane.noise);
   if (options.estimator == SpotEstimator::iterative_weighted) {

@@ -18,11 +18,12 @@ double median_of(std::vector<float>& values) {
   return *mid;
 }
 
+template <typename T>
 std::vector<TileMedian> tile_medians(const cv::Mat& region) {
   // Tiles of ~1/32 of the shorter side (at least 8 px) so that a spot spoils few of them; large
-  // tiles are sampled every other pixel, which keeps a 2048x2048 frame at ~1/4 of its pixels.
+  // tiles are subsampled to at most 256 pixels each, plenty for a median.
   const int tile = std::max(8, std::min(region.cols, region.rows) / 32);
-  const int step = tile >= 32 ? 2 : 1;
+  const int step = std::max(1, tile / 16);  // at most 16x16 samples per tile
   std::vector<TileMedian> medians;
   std::vector<float> values;
   for (int y0 = 0; y0 < region.rows; y0 += tile) {
@@ -31,8 +32,8 @@ std::vector<TileMedian> tile_medians(const cv::Mat& region) {
       const int x1 = std::min(region.cols, x0 + tile);
       values.clear();
       for (int y = y0; y < y1; y += step) {
-        const float* row = region.ptr<float>(y);
-        for (int x = x0; x < x1; x += step) values.push_back(row[x]);
+        const T* row = region.ptr<T>(y);
+        for (int x = x0; x < x1; x += step) values.push_back(float(row[x]));
       }
       medians.push_back({(x0 + x1 - 1) / 2.0, (y0 + y1 - 1) / 2.0, median_of(values)});
     }
@@ -55,13 +56,14 @@ Eigen::Vector3d fit_plane(const std::vector<TileMedian>& tiles, const std::vecto
 
 // Noise of one pixel from horizontal neighbour differences: sigma = rms(d)/sqrt(2), with the
 // differences clipped at 5 robust sigmas so that the spot's edges and hot pixels do not count.
+template <typename T>
 double neighbour_difference_noise(const cv::Mat& region) {
   if (region.cols < 2) return 0.0;
-  const int row_step = std::max(1, region.rows / 512);
+  const int row_step = std::max(1, region.rows / 64);  // ~64 rows: 10^5 differences at 2048 px
   std::vector<float> diffs;
   for (int y = 0; y < region.rows; y += row_step) {
-    const float* row = region.ptr<float>(y);
-    for (int x = 0; x + 1 < region.cols; ++x) diffs.push_back(row[x + 1] - row[x]);
+    const T* row = region.ptr<T>(y);
+    for (int x = 0; x + 1 < region.cols; ++x) diffs.push_back(float(row[x + 1]) - float(row[x]));
   }
   std::vector<float> magnitudes(diffs.size());
   std::transform(diffs.begin(), diffs.end(), magnitudes.begin(), [](float d) { return std::abs(d); });
@@ -77,13 +79,11 @@ double neighbour_difference_noise(const cv::Mat& region) {
   return n ? std::sqrt(sum / double(n) / 2.0) : 0.0;
 }
 
-}  // namespace
-
-BackgroundPlane estimate_background(const cv::Mat& region) {
-  CV_Assert(region.type() == CV_32F && !region.empty());
+template <typename T>
+BackgroundPlane fit_background(const cv::Mat& region) {
   BackgroundPlane plane;
-  plane.noise = std::max(neighbour_difference_noise(region), 1.0 / std::sqrt(12.0));
-  const std::vector<TileMedian> tiles = tile_medians(region);
+  plane.noise = std::max(neighbour_difference_noise<T>(region), 1.0 / std::sqrt(12.0));
+  const std::vector<TileMedian> tiles = tile_medians<T>(region);
   std::vector<float> values;
   for (const auto& t : tiles) values.push_back(float(t.value));
   plane.level = median_of(values);
@@ -111,6 +111,18 @@ BackgroundPlane estimate_background(const cv::Mat& region) {
     keep = std::move(next);
   }
   return plane;
+}
+
+}  // namespace
+
+BackgroundPlane estimate_background(const cv::Mat& region) {
+  CV_Assert(!region.empty() && region.channels() == 1);
+  switch (region.depth()) {
+    case CV_8U: return fit_background<std::uint8_t>(region);
+    case CV_16U: return fit_background<std::uint16_t>(region);
+    case CV_32F: return fit_background<float>(region);
+  }
+  CV_Error(cv::Error::StsBadArg, "estimate_background: 8U, 16U or 32F images only");
 }
 
 void subtract_background(cv::Mat& region, const BackgroundPlane& plane) {

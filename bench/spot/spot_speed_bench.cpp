@@ -1,0 +1,183 @@
+// Spot centroiding speed: full-frame search and ROI centroid at 2048x2048 Mono8/Mono16 against a
+// plain cv::moments pass over the frame; frames per second through the pipeline; and the same
+// through Aravis's fake GigE camera on loopback (software trigger to spot result).
+//   bench_spot_speed [--no-aravis]
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "camera/spot_pipeline.h"
+#include "fake_gige_camera.h"
+#include "vision/spot.h"
+#include "vision/spot_render.h"
+
+using namespace goniocal;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+double median_ms(int runs, const std::function<void()>& f) {
+  std::vector<double> t;
+  for (int i = 0; i < runs; ++i) {
+    const auto start = Clock::now();
+    f();
+    t.push_back(std::chrono::duration<double, std::milli>(Clock::now() - start).count());
+  }
+  std::sort(t.begin(), t.end());
+  return t[t.size() / 2];
+}
+
+cv::Mat frame_2048(int bits, double u, double v, std::uint64_t seed) {
+  vision::SpotScene scene;
+  scene.width = scene.height = 2048;
+  scene.bits = bits;
+  scene.full_scale = bits == 8 ? 255 : 4095;
+  scene.background = bits == 8 ? 20 : 300;
+  scene.slope_u = bits == 8 ? 0.002 : 0.03;
+  scene.read_noise = bits == 8 ? 1.5 : 20;
+  const double peak = bits == 8 ? 150 : 2500;
+  scene.spots = {{u, v, peak * 2 * M_PI * 2.0 * 2.0, 2.0, vision::SpotShape::gaussian}};
+  scene.seed = seed;
+  return vision::render_spot_image(scene);
+}
+
+// Serves pre-rendered frames as fast as they are asked for: the pipeline's own limit.
+class MemoryCamera final : public camera::Camera {
+ public:
+  explicit MemoryCamera(std::vector<cv::Mat> frames) : frames_(std::move(frames)) {}
+  camera::CameraInfo info() const override { return {"memory", "bench", "", "", "", "", "", false, ""}; }
+  void configure(const camera::CameraConfig&) override {}
+  void start() override {}
+  void stop() override {}
+  std::optional<camera::Frame> next_frame(std::chrono::milliseconds) override {
+    camera::Frame f;
+    f.image = frames_[next_ % frames_.size()].clone();  // a camera hands out a fresh buffer
+    f.bits = f.image.depth() == CV_8U ? 8 : 12;
+    f.frame_id = next_++;
+    return f;
+  }
+  void software_trigger() override {}
+  void set_exposure(double) override {}
+  camera::StreamStats stats() const override { return {}; }
+
+ private:
+  std::vector<cv::Mat> frames_;
+  std::uint64_t next_ = 0;
+};
+
+void bench_frames() {
+  for (int bits : {8, 16}) {
+    const cv::Mat image = frame_2048(bits, 1021.37, 987.62, 5);
+    vision::SpotOptions options;
+    options.full_scale = bits == 8 ? 255 : 4095;
+    const double moments = median_ms(11, [&] { volatile double m = cv::moments(image).m10; (void)m; });
+    const double full = median_ms(11, [&] { vision::find_spot(image, options); });
+    vision::SpotOptions roi = options;
+    roi.predicted = cv::Point2d(1019.0, 990.0);
+    const double near = median_ms(201, [&] { vision::find_spot(image, roi); });
+    const vision::SpotResult check = vision::find_spot(image, roi);
+    std::printf("2048x2048 %-6s full-frame find_spot %8.2f ms | cv::moments(frame) %7.2f ms (ratio %.1f) | "
+                "ROI(r=32) find_spot %6.3f ms (%.0fx faster than full) | u err %+.4f\n",
+                bits == 8 ? "Mono8" : "Mono16", full, moments, full / moments, near, full / near, check.u - 1021.37);
+  }
+}
+
+void bench_pipeline() {
+  for (int bits : {8, 16}) {
+    std::vector<cv::Mat> frames;
+    for (int i = 0; i < 4; ++i) frames.push_back(frame_2048(bits, 1000.3 + 3 * i, 990.7 - 2 * i, 10 + i));
+    // Baseline in the same run: one thread, ROI centroid, no grab thread, no copies.
+    vision::SpotOptions roi;
+    roi.full_scale = bits == 8 ? 255 : 4095;
+    roi.predicted = cv::Point2d(1003, 988);
+    int k = 0;
+    const double serial = median_ms(101, [&] { vision::find_spot(frames[k++ % 4], roi); });
+    for (int workers : {1, 2}) {
+      for (bool track : {true, false}) {
+        MemoryCamera camera(frames);
+        camera::PipelineOptions options;
+        options.workers = workers;
+        options.track_roi = track;
+        options.queue_capacity = 4;
+        camera::SpotPipeline pipeline(camera, options);
+        int results = 0;
+        const auto start = Clock::now();
+        while (Clock::now() - start < std::chrono::seconds(3))
+          if (pipeline.next(std::chrono::milliseconds(1000))) ++results;
+        const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
+        pipeline.stop();
+        const camera::PipelineStats s = pipeline.stats();
+        std::printf("pipeline 2048x2048 %-6s workers %d %-10s %7.1f results/s (grabbed %llu, dropped %llu) | "
+                    "single-thread ROI loop %7.1f frames/s\n",
+                    bits == 8 ? "Mono8" : "Mono16", workers, track ? "ROI" : "full-frame", results / seconds,
+                    (unsigned long long)s.grabbed, (unsigned long long)s.dropped, 1000.0 / serial);
+      }
+    }
+  }
+}
+
+void bench_aravis(int width, int height) {
+  testing::FakeGigECamera fake("GBS");
+  vision::SpotScene scene;
+  scene.width = width;
+  scene.height = height;
+  scene.background = 15;
+  scene.read_noise = 1.0;
+  scene.spots = {{width / 2.0 + 0.3, height / 2.0 - 0.4, 150 * 2 * M_PI * 4.0, 2.0, vision::SpotShape::gaussian}};
+  const cv::Mat spot = vision::render_spot_image(scene);
+  fake.paint_with([&](std::uint8_t* data, std::size_t size, int w, int h, ArvPixelFormat) {
+    if (w == spot.cols && h == spot.rows && size >= spot.total()) std::memcpy(data, spot.data, spot.total());
+  });
+  auto cam = camera::open_camera(fake.serial());
+  camera::CameraConfig config;
+  config.pixel_format = camera::PixelFormat::mono8;
+  config.roi = cv::Rect(0, 0, width, height);
+  config.trigger.mode = camera::TriggerMode::software;
+  config.buffer_count = 16;
+  cam->configure(config);
+  cam->start();
+  camera::SpotPipeline pipeline(*cam, camera::PipelineOptions{});
+  std::vector<double> latency;
+  int lost = 0;
+  const int n = 100;
+  const auto start = Clock::now();
+  for (int i = 0; i < n; ++i) {
+    const auto t0 = Clock::now();
+    cam->software_trigger();
+    std::optional<camera::SpotMeasurement> m = pipeline.next(std::chrono::milliseconds(1000));
+    if (!m || !m->spot.usable()) {
+      ++lost;
+      continue;
+    }
+    latency.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+  }
+  const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
+  pipeline.stop();
+  std::sort(latency.begin(), latency.end());
+  const camera::StreamStats s = cam->stats();
+  std::printf("aravis fake GigE %dx%d Mono8 software trigger -> spot: %.1f results/s, latency median %.2f ms, "
+              "p90 %.2f ms, lost %d/%d, failed frames %llu, missing packets %llu\n",
+              width, height, (n - lost) / seconds, latency.empty() ? 0.0 : latency[latency.size() / 2],
+              latency.empty() ? 0.0 : latency[latency.size() * 9 / 10], lost, n,
+              (unsigned long long)s.failed_frames, (unsigned long long)s.missing_packets);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const bool aravis = !(argc > 1 && std::strcmp(argv[1], "--no-aravis") == 0);
+  bench_frames();
+  bench_pipeline();
+  if (aravis) {
+    bench_aravis(640, 480);
+    bench_aravis(2048, 2048);
+  }
+  return 0;
+}
