@@ -129,6 +129,14 @@ void print_info(const RigPortOptions& options, bool as_json) {
     std::printf("axis %d position   %d counts (%.4f deg)%s\n", a["axis"].get<int>(), a["encoder_counts"].get<int>(),
                 a["encoder_deg"].get<double>(), a["homed"].get<bool>() ? "" : ", not homed");
   }
+  auto link_line = [](const char* who, const json& c) {
+    const std::string label = std::string("link (") + who + ")";
+    std::printf("%-18s%u CRC errors, %u framing errors, %u retransmits, %u duplicates\n", label.c_str(),
+                c["crc_errors"].get<unsigned>(),
+                c["framing_errors"].get<unsigned>(), c["retransmits"].get<unsigned>(), c["duplicates"].get<unsigned>());
+  };
+  link_line("host", out["host_link"]);
+  link_line("rig", s["mcu_link"]);
 }
 
 }  // namespace
