@@ -6,3 +6,14 @@ add_library(goniocal_fw_sim STATIC plant.c board.c)
 target_include_directories(goniocal_fw_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(goniocal_fw_sim PUBLIC goniocal_fw_core m)
 goniocal_warnings(goniocal_fw_sim)
+
+# The emulator as a library (embeddable: the unattended run attaches a virtual camera to its
+# trigger hook) and as the goniocal-emulator program.
+add_library(goniocal_emulator STATIC emulator.cpp plant_config.cpp)
+target_include_directories(goniocal_emulator PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(goniocal_emulator PUBLIC goniocal_fw_sim PRIVATE nlohmann_json::nlohmann_json)
+goniocal_warnings(goniocal_emulator)
+
+add_executable(goniocal-emulator emulator_main.cpp)
+target_link_libraries(goniocal-emulator PRIVATE goniocal_emulator)
+goniocal_warnings(goniocal-emulator)

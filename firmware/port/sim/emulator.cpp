@@ -1,0 +1,453 @@
+// The emulator's run loop: serial transports, paced virtual clock, ground truth, injection.
+#include "emulator.h"
+
+#include <fcntl.h>
+#include <poll.h>
+#include <sys/socket.h>
+#include <sys/un.h>
+#include <netinet/in.h>
+#include <arpa/inet.h>
+#include <termios.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <map>
+#include <mutex>
+#include <random>
+#include <sstream>
+#include <stdexcept>
+
+extern "C" {
+#include "rig/firmware.h"
+}
+
+namespace goniocal::sim {
+
+EmulatorOptions::EmulatorOptions() {
+  for (int axis = 0; axis < static_cast<int>(RIG_AXIS_COUNT); ++axis) {
+    sim_axis_params_default(&axes[axis], axis);
+  }
+}
+
+namespace {
+
+constexpr uint32_t kPollEveryTicks = 100;        // the firmware's main loop: every 100 us
+constexpr uint64_t kMaxChunkTicks = 2000;        // virtual time per loop turn, at most
+constexpr uint64_t kTicksPerStepTick = SIM_TICK_HZ / SIM_STEP_TICK_HZ;
+
+double real_seconds() {
+  using clock = std::chrono::steady_clock;
+  return std::chrono::duration<double>(clock::now().time_since_epoch()).count();
+}
+
+void set_nonblocking(int fd) { fcntl(fd, F_SETFL, fcntl(fd, F_GETFL) | O_NONBLOCK); }
+
+void check(bool ok, const std::string& what) {
+  if (!ok) throw std::runtime_error(what + ": " + std::strerror(errno));
+}
+
+sim_board* g_board = nullptr;  // the one board the firmware's ISR hooks belong to
+
+}  // namespace
+
+struct Emulator::Impl {
+  EmulatorOptions options;
+  sim_board board{};
+  std::string pty_name;
+  int pty_master = -1, pty_slave = -1;
+  int tcp_listen = -1, tcp_client = -1, bound_port = -1;
+  int control_listen = -1;
+  std::vector<int> control_clients;
+  std::map<int, std::string> control_buffers;
+  FILE* ground_truth = nullptr;
+  std::vector<TriggerHook> hooks;
+  std::atomic<bool> stopping{false};
+  bool running = false;
+  std::mutex queue_mutex;
+  std::vector<std::pair<std::string, int>> queued;  // command, control fd to answer (-1: none)
+  std::multimap<uint64_t, std::string> scheduled;   // virtual tick -> command
+  std::mt19937_64 rng;
+  double drop_probability = 0, corrupt_probability = 0;
+  double disconnected_until = 0;  // real seconds
+  std::atomic<uint64_t> now_ticks{0};
+
+  bool link_down() const { return real_seconds() < disconnected_until; }
+
+  // Applies the injected link faults to bytes in either direction; false = byte lost.
+  bool mangle(uint8_t& byte) {
+    if (drop_probability > 0 && std::uniform_real_distribution<double>(0, 1)(rng) < drop_probability) {
+      return false;
+    }
+    if (corrupt_probability > 0 &&
+        std::uniform_real_distribution<double>(0, 1)(rng) < corrupt_probability) {
+      byte = static_cast<uint8_t>(byte ^ (1u << (rng() % 8)));
+    }
+    return true;
+  }
+
+  size_t serial_out(const uint8_t* data, size_t len) {
+    if (link_down()) return len;  // the cable is out: the bytes go nowhere
+    std::vector<uint8_t> out;
+    out.reserve(len);
+    for (size_t i = 0; i < len; ++i) {
+      uint8_t byte = data[i];
+      if (mangle(byte)) out.push_back(byte);
+    }
+    size_t accepted = len;
+    if (pty_master >= 0 && !out.empty()) {
+      // A full pty (nobody reading) takes nothing: the firmware keeps the bytes and offers
+      // them again. A partial write loses the tail, as a UART overrun would.
+      const ssize_t n = ::write(pty_master, out.data(), out.size());
+      if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK)) accepted = 0;
+    }
+    if (tcp_client >= 0 && !out.empty()) {
+      ssize_t n = ::send(tcp_client, out.data(), out.size(), MSG_NOSIGNAL | MSG_DONTWAIT);
+      if (n < 0 && errno != EAGAIN && errno != EWOULDBLOCK) {
+        ::close(tcp_client);
+        tcp_client = -1;
+      }
+    }
+    return accepted;
+  }
+
+  void on_trigger(const sim_trigger_info& info) {
+    TriggerEvent event{};
+    event.info = info;
+    for (uint8_t axis = 0; axis < RIG_AXIS_COUNT; ++axis) {
+      event.from_index_deg[axis] = info.true_deg[axis] - board.axis[axis].p.index_deg;
+    }
+    if (ground_truth != nullptr) {
+      const double cpr[2] = {board.axis[0].p.counts_per_rev, board.axis[1].p.counts_per_rev};
+      std::fprintf(ground_truth, "%u,%llu,%.9f,%.9f,%.9f,%.9f,%.3f,%.3f,%d,%d\n", info.pulse,
+                   static_cast<unsigned long long>(info.tick), info.true_deg[0], info.true_deg[1],
+                   event.from_index_deg[0], event.from_index_deg[1],
+                   event.from_index_deg[0] / 360.0 * cpr[0], event.from_index_deg[1] / 360.0 * cpr[1],
+                   info.raw_count[0], info.raw_count[1]);
+      std::fflush(ground_truth);
+    }
+    for (const TriggerHook& hook : hooks) hook(event);
+  }
+
+  void open_pty() {
+    pty_master = posix_openpt(O_RDWR | O_NOCTTY);
+    check(pty_master >= 0, "posix_openpt");
+    check(grantpt(pty_master) == 0 && unlockpt(pty_master) == 0, "grantpt/unlockpt");
+    pty_name = ptsname(pty_master);
+    // Hold the slave open ourselves: the pty then survives hosts that come and go, and raw
+    // mode set here (no echo, no line discipline) stays in force for the next opener.
+    pty_slave = ::open(pty_name.c_str(), O_RDWR | O_NOCTTY);
+    check(pty_slave >= 0, "open " + pty_name);
+    termios tio{};
+    tcgetattr(pty_slave, &tio);
+    cfmakeraw(&tio);
+    tcsetattr(pty_slave, TCSANOW, &tio);
+    set_nonblocking(pty_master);
+  }
+
+  void open_tcp(int port) {
+    tcp_listen = ::socket(AF_INET, SOCK_STREAM, 0);
+    check(tcp_listen >= 0, "socket");
+    int one = 1;
+    setsockopt(tcp_listen, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one);
+    sockaddr_in addr{};
+    addr.sin_family = AF_INET;
+    addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    addr.sin_port = htons(static_cast<uint16_t>(port));
+    check(::bind(tcp_listen, reinterpret_cast<sockaddr*>(&addr), sizeof addr) == 0,
+          "bind 127.0.0.1:" + std::to_string(port));
+    check(::listen(tcp_listen, 1) == 0, "listen");
+    socklen_t len = sizeof addr;
+    getsockname(tcp_listen, reinterpret_cast<sockaddr*>(&addr), &len);
+    bound_port = ntohs(addr.sin_port);
+    set_nonblocking(tcp_listen);
+  }
+
+  void open_control(const std::string& path) {
+    control_listen = ::socket(AF_UNIX, SOCK_STREAM, 0);
+    check(control_listen >= 0, "socket");
+    sockaddr_un addr{};
+    addr.sun_family = AF_UNIX;
+    if (path.size() >= sizeof addr.sun_path) throw std::runtime_error("control path too long: " + path);
+    std::strncpy(addr.sun_path, path.c_str(), sizeof addr.sun_path - 1);
+    ::unlink(path.c_str());
+    check(::bind(control_listen, reinterpret_cast<sockaddr*>(&addr), sizeof addr) == 0, "bind " + path);
+    check(::listen(control_listen, 4) == 0, "listen " + path);
+    set_nonblocking(control_listen);
+  }
+
+  void feed_firmware(const uint8_t* data, size_t len) {
+    if (link_down()) return;
+    for (size_t i = 0; i < len; ++i) {
+      uint8_t byte = data[i];
+      if (mangle(byte)) rig_isr_serial_rx(byte);
+    }
+  }
+
+  void service_io() {
+    uint8_t buf[512];
+    if (pty_master >= 0) {
+      for (;;) {
+        ssize_t n = ::read(pty_master, buf, sizeof buf);
+        if (n <= 0) break;
+        feed_firmware(buf, static_cast<size_t>(n));
+      }
+    }
+    if (tcp_listen >= 0 && tcp_client < 0) {
+      tcp_client = ::accept(tcp_listen, nullptr, nullptr);
+      if (tcp_client >= 0) set_nonblocking(tcp_client);
+    }
+    if (tcp_client >= 0) {
+      for (;;) {
+        ssize_t n = ::recv(tcp_client, buf, sizeof buf, 0);
+        if (n == 0 || (n < 0 && errno != EAGAIN && errno != EWOULDBLOCK)) {
+          ::close(tcp_client);
+          tcp_client = -1;
+          break;
+        }
+        if (n < 0) break;
+        feed_firmware(buf, static_cast<size_t>(n));
+      }
+    }
+    service_control();
+  }
+
+  void service_control() {
+    if (control_listen < 0) return;
+    for (int fd; (fd = ::accept(control_listen, nullptr, nullptr)) >= 0;) {
+      set_nonblocking(fd);
+      control_clients.push_back(fd);
+    }
+    for (size_t i = 0; i < control_clients.size();) {
+      const int fd = control_clients[i];
+      char buf[256];
+      ssize_t n = ::recv(fd, buf, sizeof buf, 0);
+      if (n == 0 || (n < 0 && errno != EAGAIN && errno != EWOULDBLOCK)) {
+        ::close(fd);
+        control_buffers.erase(fd);
+        control_clients.erase(control_clients.begin() + static_cast<long>(i));
+        continue;
+      }
+      if (n > 0) {
+        std::string& pending = control_buffers[fd];
+        pending.append(buf, static_cast<size_t>(n));
+        for (size_t eol; (eol = pending.find('\n')) != std::string::npos;) {
+          std::string reply = execute(pending.substr(0, eol)) + "\n";
+          pending.erase(0, eol + 1);
+          (void)::send(fd, reply.data(), reply.size(), MSG_NOSIGNAL);
+        }
+      }
+      ++i;
+    }
+  }
+
+  static int parse_axis(const std::string& word) {
+    if (word == "0" || word == "psi") return 0;
+    if (word == "1" || word == "phi") return 1;
+    return -1;
+  }
+
+  static int parse_on_off(const std::string& word) {
+    if (word == "on" || word == "1") return 1;
+    if (word == "off" || word == "0") return 0;
+    return -1;
+  }
+
+  std::string status_json() const {
+    char text[512];
+    std::snprintf(text, sizeof text,
+                  "{\"virtual_s\":%.6f,\"true_deg\":[%.9f,%.9f],\"from_index_deg\":[%.9f,%.9f],"
+                  "\"motor_steps\":[%lld,%lld],\"trigger_pulses\":%u,\"estop\":%s,\"busy\":%s}",
+                  static_cast<double>(board.now) / SIM_TICK_HZ, board.axis[0].angle_deg,
+                  board.axis[1].angle_deg, board.axis[0].angle_deg - board.axis[0].p.index_deg,
+                  board.axis[1].angle_deg - board.axis[1].p.index_deg,
+                  static_cast<long long>(board.axis[0].motor_steps),
+                  static_cast<long long>(board.axis[1].motor_steps), board.trigger_pulses,
+                  board.estop ? "true" : "false", rig_firmware_busy() ? "true" : "false");
+    return text;
+  }
+
+  std::string execute(const std::string& line) {
+    std::istringstream in(line);
+    std::string verb, a, b;
+    in >> verb >> a >> b;
+    const std::string usage = "error: unknown command '" + line +
+        "' (estop on|off, driver-fault AXIS on|off, stall AXIS on|off, encoder-dropout AXIS "
+        "on|off, exposure never|normal, link-drop P, link-corrupt P, disconnect MS, "
+        "reset [power-on|watchdog|pin], status, quit)";
+    if (verb == "estop" && parse_on_off(a) >= 0) {
+      sim_board_set_estop(&board, parse_on_off(a) == 1);
+    } else if ((verb == "driver-fault" || verb == "stall" || verb == "encoder-dropout") &&
+               parse_axis(a) >= 0 && parse_on_off(b) >= 0) {
+      const auto axis = static_cast<uint8_t>(parse_axis(a));
+      const bool on = parse_on_off(b) == 1;
+      if (verb == "driver-fault") sim_board_set_driver_fault(&board, axis, on);
+      if (verb == "stall") board.axis[axis].stalled = on;
+      if (verb == "encoder-dropout") board.axis[axis].encoder_dropout = on;
+    } else if (verb == "exposure" && (a == "never" || a == "normal")) {
+      board.exposure_never = a == "never";
+    } else if (verb == "link-drop" || verb == "link-corrupt") {
+      char* end = nullptr;
+      const double p = std::strtod(a.c_str(), &end);
+      if (a.empty() || *end != '\0' || p < 0 || p > 1) return "error: " + verb + " needs a probability 0..1";
+      (verb == "link-drop" ? drop_probability : corrupt_probability) = p;
+    } else if (verb == "disconnect") {
+      char* end = nullptr;
+      const double ms = std::strtod(a.c_str(), &end);
+      if (a.empty() || *end != '\0' || ms < 0) return "error: disconnect needs milliseconds";
+      disconnected_until = real_seconds() + ms / 1000.0;
+    } else if (verb == "reset") {
+      board.reset_cause = a == "watchdog" ? RIG_RESET_WATCHDOG
+                          : a == "pin"    ? RIG_RESET_PIN
+                                          : RIG_RESET_POWER_ON;
+      if (!a.empty() && a != "watchdog" && a != "pin" && a != "power-on") return usage;
+      rig_firmware_init(&board.port);
+    } else if (verb == "status") {
+      return "ok " + status_json();
+    } else if (verb == "quit") {
+      stopping = true;
+    } else {
+      return usage;
+    }
+    return "ok";
+  }
+
+  void run_commands() {
+    std::vector<std::pair<std::string, int>> now;
+    {
+      std::lock_guard<std::mutex> lock(queue_mutex);
+      now.swap(queued);
+    }
+    for (auto& [line, fd] : now) {
+      std::string reply = execute(line);
+      if (fd >= 0) (void)::send(fd, reply.data(), reply.size(), MSG_NOSIGNAL);
+    }
+    while (!scheduled.empty() && scheduled.begin()->first <= board.now) {
+      const std::string line = scheduled.begin()->second;
+      scheduled.erase(scheduled.begin());
+      const std::string reply = execute(line);
+      if (reply.rfind("ok", 0) != 0) std::fprintf(stderr, "goniocal-emulator: %s\n", reply.c_str());
+    }
+  }
+
+  void advance(uint64_t ticks) {
+    for (uint64_t t = 0; t < ticks; t += kTicksPerStepTick) {
+      sim_board_tick(&board);
+      if (board.now % kPollEveryTicks == 0) rig_firmware_poll();
+    }
+    now_ticks = board.now;
+  }
+
+  void loop() {
+    running = true;
+    bool was_busy = false;
+    double anchor_real = real_seconds();
+    uint64_t anchor_virtual = board.now;
+    while (!stopping) {
+      service_io();
+      run_commands();
+      const bool busy = rig_firmware_busy();
+      const double now_real = real_seconds();
+      if (busy != was_busy) {  // re-anchor when the pace changes
+        was_busy = busy;
+        anchor_real = now_real;
+        anchor_virtual = board.now;
+      }
+      const double rate = busy ? options.speed : 1.0;
+      uint64_t target;
+      if (rate <= 0.0) {
+        target = board.now + kMaxChunkTicks;
+      } else {
+        target = anchor_virtual + static_cast<uint64_t>(rate * (now_real - anchor_real) * SIM_TICK_HZ);
+      }
+      if (target > board.now) {
+        const uint64_t chunk = std::min<uint64_t>(target - board.now, kMaxChunkTicks);
+        advance(chunk - chunk % kTicksPerStepTick + kTicksPerStepTick);
+      } else {
+        // Ahead of the pace: sleep until bytes arrive or a millisecond passes.
+        std::vector<pollfd> fds;
+        for (int fd : {pty_master, tcp_client, tcp_listen, control_listen}) {
+          if (fd >= 0) fds.push_back({fd, POLLIN, 0});
+        }
+        for (int fd : control_clients) fds.push_back({fd, POLLIN, 0});
+        (void)::poll(fds.data(), fds.size(), 1);
+      }
+    }
+    running = false;
+  }
+};
+
+Emulator::Emulator(const EmulatorOptions& options) : impl_(std::make_unique<Impl>()) {
+  if (g_board != nullptr) throw std::runtime_error("only one Emulator per process");
+  Impl& m = *impl_;
+  m.options = options;
+  m.rng.seed(options.seed);
+  sim_board_init(&m.board, options.axes);
+  g_board = &m.board;
+  m.board.exposure_delay_us = options.exposure_delay_us;
+  m.board.exposure_us = options.exposure_us;
+  m.board.reset_cause = options.reset_cause;
+  m.board.serial_user = &m;
+  m.board.serial_out = [](void* user, const uint8_t* data, size_t len) {
+    return static_cast<Impl*>(user)->serial_out(data, len);
+  };
+  sim_core_hooks hooks{};
+  hooks.step_tick = [](void*) { rig_isr_step_tick(); };
+  hooks.index = [](void*, uint8_t axis, int32_t count) { rig_isr_encoder_index(axis, count); };
+  hooks.trigger_edge = [](void*, uint32_t tick, int32_t a, int32_t b) { rig_isr_trigger_edge(tick, a, b); };
+  hooks.exposure_edge = [](void*, uint32_t tick, bool active) { rig_isr_exposure_edge(tick, active); };
+  hooks.safety_input = [](void*) { rig_isr_safety_input(); };
+  sim_board_set_hooks(&m.board, &hooks);
+  sim_board_add_trigger_hook(
+      &m.board, [](void* user, const sim_trigger_info* info) { static_cast<Impl*>(user)->on_trigger(*info); },
+      &m);
+  if (!options.ground_truth_path.empty()) {
+    m.ground_truth = std::fopen(options.ground_truth_path.c_str(), "w");
+    if (m.ground_truth == nullptr) {
+      throw std::runtime_error("cannot write ground truth " + options.ground_truth_path + ": " +
+                               std::strerror(errno));
+    }
+    std::fprintf(m.ground_truth,
+                 "pulse,tick_us,psi_true_deg,phi_true_deg,psi_from_index_deg,phi_from_index_deg,"
+                 "psi_from_index_counts,phi_from_index_counts,psi_raw_count,phi_raw_count\n");
+    std::fflush(m.ground_truth);
+  }
+  if (options.open_pty) m.open_pty();
+  if (options.tcp_port >= 0) m.open_tcp(options.tcp_port);
+  if (!options.control_path.empty()) m.open_control(options.control_path);
+  rig_firmware_init(&m.board.port);
+}
+
+Emulator::~Emulator() {
+  Impl& m = *impl_;
+  for (int fd : {m.pty_master, m.pty_slave, m.tcp_listen, m.tcp_client, m.control_listen}) {
+    if (fd >= 0) ::close(fd);
+  }
+  for (int fd : m.control_clients) ::close(fd);
+  if (!m.options.control_path.empty()) ::unlink(m.options.control_path.c_str());
+  if (m.ground_truth != nullptr) std::fclose(m.ground_truth);
+  g_board = nullptr;
+}
+
+const std::string& Emulator::pty_path() const { return impl_->pty_name; }
+int Emulator::tcp_port() const { return impl_->bound_port; }
+void Emulator::add_trigger_hook(TriggerHook hook) { impl_->hooks.push_back(std::move(hook)); }
+
+std::string Emulator::command(const std::string& line) {
+  if (!impl_->running) return impl_->execute(line);
+  std::lock_guard<std::mutex> lock(impl_->queue_mutex);
+  impl_->queued.emplace_back(line, -1);
+  return "ok queued";
+}
+
+void Emulator::command_at(double virtual_seconds, const std::string& line) {
+  impl_->scheduled.emplace(static_cast<uint64_t>(virtual_seconds * SIM_TICK_HZ), line);
+}
+
+void Emulator::run() { impl_->loop(); }
+void Emulator::stop() { impl_->stopping = true; }
+uint64_t Emulator::virtual_ticks() const { return impl_->now_ticks; }
+
+}  // namespace goniocal::sim
