@@ -1,6 +1,6 @@
 # transport: serial ports (libserialport), pseudo-terminals (termios), TCP.
 add_library(goniocal_transport STATIC
-  fd_stream.cpp
+  fd_transport.cpp
   open_transport.cpp
   pty_port.cpp
   serial_port.cpp

@@ -11,7 +11,7 @@
 #include <cstring>
 
 #include "io/error.h"
-#include "transport/fd_stream.h"
+#include "transport/fd_transport.h"
 #include "transport/transport.h"
 
 namespace goniocal::transport {
@@ -33,19 +33,6 @@ speed_t termios_speed(int baud, const std::string& path) {
   }
   throw Error(ErrorKind::usage, path + ": baud rate " + std::to_string(baud) + " is not supported");
 }
-
-class PtyTransport final : public Transport {
- public:
-  PtyTransport(int fd, const std::string& path) : stream_(fd, "pty " + path) {}
-  void write(std::span<const uint8_t> bytes) override { stream_.write_all(bytes); }
-  size_t read(std::span<uint8_t> buffer, std::chrono::milliseconds timeout) override {
-    return stream_.read_some(buffer, timeout);
-  }
-  std::string description() const override { return stream_.description(); }
-
- private:
-  detail::FdStream stream_;
-};
 
 }  // namespace
 
@@ -91,7 +78,7 @@ std::unique_ptr<Transport> open_pty(const std::string& path, const SerialSetting
     throw Error(ErrorKind::device, "cannot configure " + path + ": " + std::strerror(err));
   }
   ::tcflush(fd, TCIOFLUSH);
-  return std::make_unique<PtyTransport>(fd, path);
+  return std::make_unique<detail::FdTransport>(fd, "pty " + path);
 }
 
 }  // namespace goniocal::transport

@@ -9,7 +9,7 @@
 #include <cstring>
 
 #include "io/error.h"
-#include "transport/fd_stream.h"
+#include "transport/fd_transport.h"
 #include "transport/transport.h"
 
 namespace goniocal::transport {

@@ -12,24 +12,11 @@
 #include <cstring>
 
 #include "io/error.h"
-#include "transport/fd_stream.h"
+#include "transport/fd_transport.h"
 #include "transport/transport.h"
 
 namespace goniocal::transport {
 namespace {
-
-class TcpTransport final : public Transport {
- public:
-  TcpTransport(int fd, const std::string& where) : stream_(fd, "tcp " + where) {}
-  void write(std::span<const uint8_t> bytes) override { stream_.write_all(bytes); }
-  size_t read(std::span<uint8_t> buffer, std::chrono::milliseconds timeout) override {
-    return stream_.read_some(buffer, timeout);
-  }
-  std::string description() const override { return stream_.description(); }
-
- private:
-  detail::FdStream stream_;
-};
 
 // Connects one resolved address within the timeout; returns the socket or -1 with errno set.
 int connect_with_timeout(const addrinfo* a, std::chrono::milliseconds timeout) {
@@ -78,7 +65,7 @@ std::unique_ptr<Transport> open_tcp(const std::string& host, const std::string& 
     if (err == ECONNREFUSED) throw Error(ErrorKind::device, "nothing listens at tcp://" + where);
     throw Error(ErrorKind::device, "cannot connect to tcp://" + where + ": " + std::strerror(err));
   }
-  return std::make_unique<TcpTransport>(fd, where);
+  return std::make_unique<detail::FdTransport>(fd, "tcp " + where);
 }
 
 }  // namespace goniocal::transport

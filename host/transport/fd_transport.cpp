@@ -1,4 +1,4 @@
-#include "transport/fd_stream.h"
+#include "transport/fd_transport.h"
 
 #include <fcntl.h>
 #include <poll.h>
@@ -12,15 +12,15 @@
 
 namespace goniocal::transport::detail {
 
-FdStream::~FdStream() {
+FdTransport::~FdTransport() {
   if (fd_ >= 0) ::close(fd_);
 }
 
-void FdStream::vanished(const std::string& why) const {
+void FdTransport::vanished(const std::string& why) const {
   throw Error(ErrorKind::device, description_ + " vanished: " + why);
 }
 
-void FdStream::write_all(std::span<const uint8_t> bytes) {
+void FdTransport::write(std::span<const uint8_t> bytes) {
   size_t done = 0;
   while (done < bytes.size()) {
     ssize_t n = ::write(fd_, bytes.data() + done, bytes.size() - done);
@@ -40,7 +40,7 @@ void FdStream::write_all(std::span<const uint8_t> bytes) {
   }
 }
 
-size_t FdStream::read_some(std::span<uint8_t> buffer, std::chrono::milliseconds timeout) {
+size_t FdTransport::read(std::span<uint8_t> buffer, std::chrono::milliseconds timeout) {
   pollfd p{fd_, POLLIN, 0};
   int ready = ::poll(&p, 1, static_cast<int>(timeout.count()));
   if (ready < 0) {
