@@ -1,5 +1,7 @@
 // Spot centre accuracy across sub-pixel phase: bias (pixel-locking) and scatter of each
 // estimator, against the Cramer-Rao bound and a plain cv::moments centroid.
+// lock0_px: worst |error| over 20 phases without noise; bias_px: worst mean error over 10 phases
+// with noise (its floor is ~2 rms/sqrt(trials)); rms_px: scatter of u; CRB: the bound on u.
 //   bench_spot_accuracy [trials_per_phase]
 #include <opencv2/imgproc.hpp>
 
@@ -70,6 +72,30 @@ cv::Point2d moments_centroid(const cv::Mat& image) {
   return {window.x + m.m10 / m.m00, window.y + m.m01 / m.m00};
 }
 
+// Pixel-locking without noise: the largest |u error| over 20 phases of a noise-free frame
+// (quantised to whole DN like a camera's).
+double noiseless_lock(const Setup& s, int k, const SpotEstimator* estimators) {
+  double worst = 0.0;
+  for (int p = 0; p < 20; ++p) {
+    const double u = 48.0 + p / 20.0, v = 48.3;
+    SpotScene scene = scene_for(s, u, v, 0);
+    scene.read_noise = 0.0;
+    scene.electrons_per_dn = 0.0;
+    const cv::Mat image = render_spot_image(scene);
+    double eu;
+    if (k < 3) {
+      SpotOptions options;
+      options.estimator = estimators[k];
+      options.full_scale = 4095;
+      eu = find_spot(image, options).u - u;
+    } else {
+      eu = moments_centroid(image).x - u;
+    }
+    worst = std::max(worst, std::abs(eu));
+  }
+  return worst;
+}
+
 struct Errors {
   std::vector<double> bias_by_phase;  // mean u error at each phase
   double sum_sq = 0.0;
@@ -91,7 +117,8 @@ int main(int argc, char** argv) {
                                       SpotEstimator::gaussian_fit};
   std::printf("# %d phases x %d noise trials; 96x96, 12-bit, peak 2000 DN on 200 DN, read 5 DN, 1 e-/DN, slope\n",
               phases, trials);
-  std::printf("%-16s %-10s %12s %12s %10s %8s\n", "spot", "estimator", "lock_px", "rms_px", "rms/CRB", "fail");
+  std::printf("%-16s %-10s %12s %12s %12s %10s %8s\n", "spot", "estimator", "lock0_px", "bias_px", "rms_px",
+              "rms/CRB", "fail");
   for (const Setup& s : setups) {
     double crb = 0.0;
     for (int p = 0; p < phases; ++p) crb += cramer_rao_u(s, 48.0 + p / double(phases), 48.3) / phases;
@@ -127,10 +154,11 @@ int main(int argc, char** argv) {
       double lock = 0.0;
       for (double b : e.bias_by_phase) lock = std::max(lock, std::abs(b));
       const double rms = std::sqrt(e.sum_sq / std::max(1, e.n));
-      std::printf("%-16s %-10s %12.4f %12.4f %10.2f %8d\n", s.name, k < 3 ? to_string(estimators[k]) : "cv::moments",
-                  lock, rms, rms / crb, e.failures);
+      std::printf("%-16s %-10s %12.4f %12.4f %12.4f %10.2f %8d\n", s.name,
+                  k < 3 ? to_string(estimators[k]) : "cv::moments", noiseless_lock(s, k, estimators), lock, rms,
+                  rms / crb, e.failures);
     }
-    std::printf("%-16s %-10s %12s %12.4f\n", s.name, "CRB", "", crb);
+    std::printf("%-16s %-10s %12s %12s %12.4f\n", s.name, "CRB", "", "", crb);
   }
   return 0;
 }

@@ -11,6 +11,7 @@
 #include <cstring>
 #include <functional>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "camera/spot_pipeline.h"
@@ -48,15 +49,20 @@ cv::Mat frame_2048(int bits, double u, double v, std::uint64_t seed) {
   return vision::render_spot_image(scene);
 }
 
-// Serves pre-rendered frames as fast as they are asked for: the pipeline's own limit.
+// Serves pre-rendered frames at `fps` (0: as fast as they are asked for, the pipeline's limit).
 class MemoryCamera final : public camera::Camera {
  public:
-  explicit MemoryCamera(std::vector<cv::Mat> frames) : frames_(std::move(frames)) {}
+  MemoryCamera(std::vector<cv::Mat> frames, double fps) : frames_(std::move(frames)), fps_(fps) {}
   camera::CameraInfo info() const override { return {"memory", "bench", "", "", "", "", "", false, ""}; }
   void configure(const camera::CameraConfig&) override {}
   void start() override {}
   void stop() override {}
   std::optional<camera::Frame> next_frame(std::chrono::milliseconds) override {
+    if (fps_ > 0) {
+      due_ = std::max(due_, Clock::now()) ;
+      std::this_thread::sleep_until(due_);
+      due_ += std::chrono::microseconds(std::int64_t(1e6 / fps_));
+    }
     camera::Frame f;
     f.image = frames_[next_ % frames_.size()].clone();  // a camera hands out a fresh buffer
     f.bits = f.image.depth() == CV_8U ? 8 : 12;
@@ -69,6 +75,8 @@ class MemoryCamera final : public camera::Camera {
 
  private:
   std::vector<cv::Mat> frames_;
+  double fps_;
+  Clock::time_point due_ = Clock::now();
   std::uint64_t next_ = 0;
 };
 
@@ -99,9 +107,11 @@ void bench_pipeline() {
     roi.predicted = cv::Point2d(1003, 988);
     int k = 0;
     const double serial = median_ms(101, [&] { vision::find_spot(frames[k++ % 4], roi); });
+    for (double fps : {0.0, 100.0})
     for (int workers : {1, 2}) {
       for (bool track : {true, false}) {
-        MemoryCamera camera(frames);
+        if (fps == 0.0 && !track) continue;
+        MemoryCamera camera(frames, fps);
         camera::PipelineOptions options;
         options.workers = workers;
         options.track_roi = track;
@@ -109,14 +119,15 @@ void bench_pipeline() {
         camera::SpotPipeline pipeline(camera, options);
         int results = 0;
         const auto start = Clock::now();
-        while (Clock::now() - start < std::chrono::seconds(3))
+        while (Clock::now() - start < std::chrono::seconds(2))
           if (pipeline.next(std::chrono::milliseconds(1000))) ++results;
         const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
         pipeline.stop();
         const camera::PipelineStats s = pipeline.stats();
-        std::printf("pipeline 2048x2048 %-6s workers %d %-10s %7.1f results/s (grabbed %llu, dropped %llu) | "
+        std::printf("pipeline 2048x2048 %-6s offered %-9s workers %d %-10s %7.1f results/s (grabbed %llu, dropped %llu) | "
                     "single-thread ROI loop %7.1f frames/s\n",
-                    bits == 8 ? "Mono8" : "Mono16", workers, track ? "ROI" : "full-frame", results / seconds,
+                    bits == 8 ? "Mono8" : "Mono16", fps > 0 ? "100 fps" : "unpaced", workers,
+                    track ? "ROI" : "full-frame", results / seconds,
                     (unsigned long long)s.grabbed, (unsigned long long)s.dropped, 1000.0 / serial);
       }
     }
