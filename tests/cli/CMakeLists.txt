@@ -1,6 +1,16 @@
 # `goniocal ports` / `goniocal rig info` as a user runs them, against the loop-back peer.
-foreach(case ports info info_via_symlink_lossy usage unknown_port port_in_use garbage silent incompatible)
+# The shim lets libserialport open a pty (see serialport_shim.c) so the real-port path is tested.
+add_library(goniocal_serialport_shim MODULE serialport_shim.c)
+target_compile_options(goniocal_serialport_shim PRIVATE -Wall -Wextra -U_FORTIFY_SOURCE)
+target_link_libraries(goniocal_serialport_shim PRIVATE ${CMAKE_DL_LIBS})
+# The shim must not itself be instrumented: it runs inside every libc call it wraps.
+target_compile_options(goniocal_serialport_shim PRIVATE -fno-sanitize=all)
+target_link_options(goniocal_serialport_shim PRIVATE -fno-sanitize=all)
+
+foreach(case ports info info_via_symlink_lossy usage unknown_port port_in_use garbage silent incompatible
+             serial_port_lossy serial_port_parity_on_pty)
   goniocal_add_script_test(rig_${case} cli
-    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/rig_cli_test.sh $<TARGET_FILE:goniocal> $<TARGET_FILE:goniocal_loopback_peer> ${case}
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/rig_cli_test.sh $<TARGET_FILE:goniocal> $<TARGET_FILE:goniocal_loopback_peer>
+            $<TARGET_FILE:goniocal_serialport_shim> ${case}
     TIMEOUT 60)
 endforeach()

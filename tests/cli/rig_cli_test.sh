@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Whole-program tests of `goniocal ports` and `goniocal rig info` against the loop-back peer on a
-# real pty: usage: rig_cli_test.sh GONIOCAL PEER CASE
+# real pty: usage: rig_cli_test.sh GONIOCAL PEER SHIM CASE
+# (SHIM: tests/cli/serialport_shim.c built as a shared object, for the serial_port_* cases)
 set -euo pipefail
-goniocal="$1"; peer="$2"; case_name="$3"
+goniocal="$1"; peer="$2"; shim="$3"; case_name="$4"
 work=$(mktemp -d)
 peer_pid=""
 holder_pid=""
@@ -98,6 +99,20 @@ case "$case_name" in
     stop "$peer_pid"; peer_pid=""
     start_peer --header-version 7
     expect 6 'protocol version 7' "$goniocal" rig info --port "$pty" --json
+    ;;
+  serial_port_lossy)
+    # The libserialport path real ports take, on a pty through the shim, over a lossy line.
+    start_peer --drop 0.01 --corrupt 0.005 --seed 3
+    expect 0 '"board": "loopback-peer"' env GONIOCAL_SHIM_PORT=/dev/ttyGONIOCAL0 GONIOCAL_SHIM_TARGET="$pty" \
+      LD_PRELOAD="$shim" ASAN_OPTIONS=verify_asan_link_order=0 \
+      "$goniocal" rig info --port serial:/dev/ttyGONIOCAL0 --baud 57600 --flow rtscts --json
+    ;;
+  serial_port_parity_on_pty)
+    # ptys silently clear PARENB; libserialport notices and the error names the setting.
+    start_peer
+    expect 4 'cannot set parity on /dev/ttyGONIOCAL0' env GONIOCAL_SHIM_PORT=/dev/ttyGONIOCAL0 \
+      GONIOCAL_SHIM_TARGET="$pty" LD_PRELOAD="$shim" ASAN_OPTIONS=verify_asan_link_order=0 \
+      "$goniocal" rig info --port serial:/dev/ttyGONIOCAL0 --parity even
     ;;
   *) fail "unknown case" ;;
 esac
