@@ -81,6 +81,8 @@ struct RigLink::State {
   std::map<int, std::function<void(const Event&)>> subscribers;
   std::mutex subscribers_mutex;
   int next_subscriber = 1;
+  Clock::time_point last_heartbeat{};
+  uint32_t heartbeats_sent = 0;
   std::atomic<bool> stopping{false};
   std::thread reader;
 
@@ -299,6 +301,7 @@ struct RigLink::State {
         }
         if (n > 0) gp_link_receive(&link, buffer.data(), n, now_ms());
         gp_link_poll(&link, now_ms());
+        send_heartbeat_when_due();
         if (!tx_error.empty()) {
           std::string why = tx_error;
           tx_error.clear();
@@ -313,6 +316,18 @@ struct RigLink::State {
           for (auto& [id, handler] : subscribers) handler(e);
         }
       }
+    }
+  }
+
+  // The reply is not awaited: no pending entry matches it, so it is dropped on arrival.
+  void send_heartbeat_when_due() {
+    if (options.heartbeat_interval.count() <= 0 || connection != Connection::ready) return;
+    const auto now = Clock::now();
+    if (now - last_heartbeat < options.heartbeat_interval) return;
+    uint8_t token[4];
+    gp_put_u32(token, ++heartbeats_sent);
+    if (gp_link_send(&link, GP_MSG_HEARTBEAT, token, sizeof token, now_ms(), nullptr) == GP_SEND_OK) {
+      last_heartbeat = now;
     }
   }
 

@@ -33,6 +33,9 @@ struct LinkOptions {
   bool reconnect = true;  // reopen the port / restart the session when it is lost
   std::chrono::milliseconds reconnect_interval{200};
   int query_attempts = 3;  // IDENTIFY/GET_STATUS/CONFIG_GET/HEARTBEAT are resent after a reconnect
+  // When nonzero, the reader thread sends HEARTBEAT this often while the link is up, feeding the
+  // MCU's watchdog (parameter heartbeat_timeout_ms) without the caller's help.
+  std::chrono::milliseconds heartbeat_interval{0};
 };
 
 struct Reply {

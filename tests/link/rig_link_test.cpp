@@ -150,6 +150,24 @@ TEST(RigLink, ReconnectsWhenThePortVanishesAndComesBack) {
   EXPECT_TRUE(h.connected);
 }
 
+TEST(RigLink, SendsHeartbeatsOnlyWhenAsked) {
+  PeerProcess peer({});
+  LinkOptions options = fast_options();
+  auto quiet = RigLink::open(peer.pty(), options);
+  const uint32_t before = quiet->health().host.frames_sent;
+  std::this_thread::sleep_for(300ms);
+  EXPECT_EQ(quiet->health().host.frames_sent, before) << "an idle link sends nothing";
+  quiet.reset();
+  options.heartbeat_interval = 50ms;
+  auto beating = RigLink::open(peer.pty(), options);
+  const gp_link_counters start = beating->health().host;
+  std::this_thread::sleep_for(300ms);
+  const gp_link_counters end = beating->health().host;
+  EXPECT_GE(end.frames_sent - start.frames_sent, 3u);
+  EXPECT_GE(end.frames_received - start.frames_received, 3u) << "the rig answers them";
+  EXPECT_EQ(beating->get_status().state, GP_STATE_UNHOMED) << "requests still match their replies";
+}
+
 TEST(RigLink, RefusesAnotherProtocolVersionInIdentify) {
   PeerProcess peer({"--protocol-major", "2"});
   std::string message;
