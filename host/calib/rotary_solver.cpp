@@ -183,6 +183,9 @@ Covariances covariances(ceres::Problem& problem, State& s, ModelKind kind, doubl
   // columns here span 0.05 (k3) to 5000 (rotations) px per unit, which squares into a condition
   // number DENSE_SVD's J^T J test calls singular although the parameters are determined.
   options.algorithm_type = ceres::SPARSE_QR;
+  // Eigen's SparseQR: SuiteSparseQR here is built with TBB, whose worker threads cost more
+  // wall-clock time than the whole factorisation on a busy two-core machine.
+  options.sparse_linear_algebra_library_type = ceres::EIGEN_SPARSE;
   options.num_threads = 1;
   ceres::Covariance covariance(options);
   std::vector<std::pair<const double*, const double*>> blocks = {{s.intrinsics.data(), s.intrinsics.data()}};
@@ -405,7 +408,7 @@ CalibrationResult solve_rotary(const ObservationSet& set, const CameraSpec& came
   const double ssr_px = 2.0 * summary.final_cost;
   const double dof = static_cast<double>(built.n_pixel_residuals + built.n_priors) - static_cast<double>(built.n_free);
   if (!(dof > 0)) throw Error(ErrorKind::solve_failed, set.source + ": no degrees of freedom left after rejection");
-  const double sigma_px = std::max(std::sqrt(ssr_px / dof), 1e-9);
+  const double sigma_px = options.known_sigma_px ? *options.known_sigma_px : std::max(std::sqrt(ssr_px / dof), 1e-9);
   built = build_problem(s, obs, point_of, accepted, options.model, 1.0 / sigma_px, false);
   summary = run(*built.problem);
   iterations += static_cast<int>(summary.iterations.size());
@@ -413,7 +416,8 @@ CalibrationResult solve_rotary(const ObservationSet& set, const CameraSpec& came
     throw Error(ErrorKind::solve_failed, set.source + ": the solve failed: " + summary.message);
   if (summary.termination_type != ceres::CONVERGENCE)
     result.warnings.push_back("the solver stopped before converging: " + summary.message);
-  const double scale = 2.0 * summary.final_cost / dof;  // sigma^2 = SSR / (m - n), in weighted units
+  // sigma^2 = SSR / (m - n), in weighted units (1 when the noise is known).
+  const double scale = options.known_sigma_px ? 1.0 : 2.0 * summary.final_cost / dof;
 
   // Results.
   const Eigen::Quaterniond q(s.q_xyzw[3], s.q_xyzw[0], s.q_xyzw[1], s.q_xyzw[2]);

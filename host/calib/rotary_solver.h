@@ -33,6 +33,9 @@ struct SolveOptions {
   // b1 is nearly degenerate with ax; it is freed only if the data separate them (|corr| below this).
   double b1_max_correlation = 0.999;
   bool allow_b1 = true;         // false: hold b1 at 0 without trying
+  // The centroid noise per coordinate when known (e.g. for the Cramer-Rao bound); by default it
+  // is estimated as sigma^2 = SSR / (m - n).
+  std::optional<double> known_sigma_px;
 };
 
 // Solves; throws Error(solve_failed) when the data cannot determine the model, Error(usage)
