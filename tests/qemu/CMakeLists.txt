@@ -34,6 +34,11 @@ goniocal_add_script_test(move_refused_before_homing qemu
 goniocal_add_script_test(new_session_after_reconnect qemu
   COMMAND ${run_qemu} $<TARGET_FILE:qemu_rig_probe> --port {port} --image ${stm32_bin} --reconnect
   TIMEOUT 90)
+goniocal_add_script_test(random_commands_answered qemu
+  COMMAND ${run_qemu} $<TARGET_FILE:qemu_rig_probe> --port {port} --image ${stm32_bin}
+          --random-commands 150 --timeout-ms 50000
+  TIMEOUT 90)
+
 # The same image with one flash byte inverted must never start (boot-time CRC check): it waits in
 # the ROM bootloader (absent in QEMU, where the jump faults and resets) and never answers.
 goniocal_add_script_test(corrupted_image_does_not_run qemu

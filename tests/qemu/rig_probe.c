@@ -3,18 +3,20 @@
  * own version record (whose size and CRC stamps it checks first).
  *
  *   qemu_rig_probe --port N --image image.bin [--garbage BYTES] [--try-move] [--reconnect]
- *                  [--expect-no-link-ms MS] [--timeout-ms MS]
+ *                  [--random-commands N] [--expect-no-link-ms MS] [--timeout-ms MS]
  *
  * --garbage sends that many pseudo-random bytes once the session is up (bytes sent while the
  * guest still boots are dropped by the USART, as on the chip), so the firmware must resynchronise
  * before it can answer. --try-move also sends a MOVE, which an unhomed rig must refuse with
  * NOT_HOMED. --reconnect closes the connection and runs the exchange again on a new one and a new
- * link session. --expect-no-link-ms MS inverts the check for an image that must not run: pass
+ * link session. --random-commands N then sends N well-framed commands of random types with random
+ * payloads, each of which must be answered, and checks the MCU did not restart. --expect-no-link-ms MS inverts the check for an image that must not run: pass
  * when no session comes up within MS. Exit 0 when every check passes, 1 with a message naming the failed check. */
 #define _POSIX_C_SOURCE 200809L
 #include <arpa/inet.h>
 #include <errno.h>
 #include <netinet/in.h>
+#include <netinet/tcp.h>
 #include <poll.h>
 #include <stddef.h>
 #include <stdarg.h>
@@ -85,7 +87,13 @@ static void on_deliver(void *user, uint8_t type, uint8_t seq, const uint8_t *pay
 static void run_until(probe *p, int (*cond)(const probe *), uint32_t deadline, const char *what) {
   while (!cond(p)) {
     const uint32_t now = now_ms();
-    if ((int32_t)(deadline - now) <= 0) fail("timed out waiting for %s", what);
+    if ((int32_t)(deadline - now) <= 0) {
+      const gp_link_counters *c = gp_link_get_counters(&p->link);
+      fail("timed out waiting for %s (host link: %u frames received, %u sent, %u CRC errors, "
+           "%u framing errors, %u retransmits, %u duplicates, %u in flight)",
+           what, c->frames_received, c->frames_sent, c->crc_errors, c->framing_errors,
+           c->retransmits, c->duplicates, gp_link_in_flight(&p->link));
+    }
     if (gp_link_get_state(&p->link) == GP_LINK_FAILED) fail("link failed while waiting for %s", what);
     struct pollfd pfd = {p->fd, POLLIN, 0};
     int ready = poll(&pfd, 1, 10);
@@ -104,17 +112,14 @@ static void run_until(probe *p, int (*cond)(const probe *), uint32_t deadline, c
 static int link_up(const probe *p) { return gp_link_get_state(&p->link) == GP_LINK_UP; }
 static int reply_ready(const probe *p) { return p->reply_ready; }
 
-/* Sends one command and waits for its reply, which must carry expected_status. */
-static void request(probe *p, uint8_t type, const gp_layout *request_layout, const void *request_body,
-                    const gp_layout *body_layout, void *body, gp_status expected_status,
-                    uint32_t deadline) {
+/* Sends one command frame and waits for the reply to it; returns its header. The body, when
+ * body_layout is given and the status is OK, is decoded into body. */
+static gp_response_header exchange(probe *p, uint8_t type, const uint8_t *payload, size_t len,
+                                   const gp_layout *body_layout, void *body, uint32_t deadline) {
   p->awaited_type = (uint8_t)(type | REPLY_FLAG);
   p->reply_ready = 0;
-  uint8_t payload[GP_MAX_PAYLOAD];
-  const size_t payload_len =
-      request_layout ? gp_encode(request_layout, request_body, payload, sizeof payload) : 0;
   uint8_t seq = 0;
-  if (gp_link_send(&p->link, type, payload, payload_len, now_ms(), &seq) != GP_SEND_OK) {
+  if (gp_link_send(&p->link, type, payload, len, now_ms(), &seq) != GP_SEND_OK) {
     fail("could not send %s", gp_message_name(type));
   }
   run_until(p, reply_ready, deadline, gp_message_name(p->awaited_type));
@@ -122,13 +127,25 @@ static void request(probe *p, uint8_t type, const gp_layout *request_layout, con
   if (gp_decode_response(p->reply, p->reply_len, &header, body_layout, body) != GP_STATUS_OK) {
     fail("%s: reply of %zu bytes does not decode", gp_message_name(type), p->reply_len);
   }
-  if (header.status != expected_status) {
-    fail("%s answered status %s, expected %s", gp_message_name(type),
-         gp_status_name(header.status), gp_status_name(expected_status));
-  }
   if (header.request_seq != seq) {
     fail("%s reply answers seq %u, the request was seq %u", gp_message_name(type),
          header.request_seq, seq);
+  }
+  return header;
+}
+
+/* Sends one command and waits for its reply, which must carry expected_status. */
+static void request(probe *p, uint8_t type, const gp_layout *request_layout, const void *request_body,
+                    const gp_layout *body_layout, void *body, gp_status expected_status,
+                    uint32_t deadline) {
+  uint8_t payload[GP_MAX_PAYLOAD];
+  const size_t payload_len =
+      request_layout ? gp_encode(request_layout, request_body, payload, sizeof payload) : 0;
+  const gp_response_header header =
+      exchange(p, type, payload, payload_len, body_layout, body, deadline);
+  if (header.status != expected_status) {
+    fail("%s answered status %s, expected %s", gp_message_name(type),
+         gp_status_name(header.status), gp_status_name(expected_status));
   }
 }
 
@@ -178,7 +195,21 @@ static int connect_to(int port) {
   if (connect(fd, (struct sockaddr *)&address, sizeof address) != 0) {
     fail("cannot connect to QEMU at 127.0.0.1:%d: %s", port, strerror(errno));
   }
+  /* Frames are small: without TCP_NODELAY, Nagle's algorithm holds each one until the peer's
+   * delayed ACK (~40 ms), which would dominate every request/response exchange. */
+  const int no_delay = 1;
+  if (setsockopt(fd, IPPROTO_TCP, TCP_NODELAY, &no_delay, sizeof no_delay) != 0) {
+    fail("setsockopt(TCP_NODELAY): %s", strerror(errno));
+  }
   return fd;
+}
+
+/* xorshift32: deterministic pseudo-random bytes (0x00 delimiters included). */
+static uint8_t next_random(uint32_t *state) {
+  *state ^= *state << 13;
+  *state ^= *state >> 17;
+  *state ^= *state << 5;
+  return (uint8_t)*state;
 }
 
 static void send_garbage(int fd, long count) {
@@ -186,14 +217,33 @@ static void send_garbage(int fd, long count) {
   uint8_t chunk[64];
   for (long sent = 0; sent < count;) {
     size_t n = 0;
-    for (; n < sizeof chunk && sent < count; ++n, ++sent) {
-      state ^= state << 13; /* xorshift32: deterministic, includes 0x00 delimiters */
-      state ^= state >> 17;
-      state ^= state << 5;
-      chunk[n] = (uint8_t)state;
-    }
+    for (; n < sizeof chunk && sent < count; ++n, ++sent) chunk[n] = next_random(&state);
     send_all(fd, chunk, n);
   }
+}
+
+/* Well-framed commands with random types and payloads: every one must be answered (known types
+ * with any status, unknown ones with UNKNOWN_MESSAGE). ENTER_BOOTLOADER is left out. */
+static void send_random_commands(probe *p, long count, uint32_t deadline) {
+  uint32_t state = 0x9E3779B9u;
+  long unknown = 0;
+  for (long i = 0; i < count; ++i) {
+    const int known = next_random(&state) % 4u != 0u;
+    uint8_t type = known ? (uint8_t)(GP_MSG_IDENTIFY + next_random(&state) % 10u) /* ..HEARTBEAT */
+                         : (uint8_t)(0x20u + next_random(&state) % 0x20u);
+    uint8_t payload[GP_MAX_PAYLOAD];
+    const size_t len = next_random(&state) % 24u;
+    for (size_t b = 0; b < len; ++b) payload[b] = next_random(&state);
+    const gp_response_header header = exchange(p, type, payload, len, NULL, NULL, deadline);
+    if (!known) {
+      ++unknown;
+      if (header.status != GP_STATUS_UNKNOWN_MESSAGE) {
+        fail("unknown command 0x%02x answered %s, expected %s", type,
+             gp_status_name(header.status), gp_status_name(GP_STATUS_UNKNOWN_MESSAGE));
+      }
+    }
+  }
+  printf("random commands: %ld answered (%ld of unknown types)\n", count, unknown);
 }
 
 typedef struct {
@@ -204,10 +254,11 @@ typedef struct {
   int try_move;
   int reconnect;
   long expect_no_link_ms; /* > 0: pass only if no session comes up within this time */
+  long random_commands;   /* commands with random payloads after the checks */
 } probe_options;
 
 static probe_options parse_options(int argc, char **argv) {
-  probe_options options = {0, NULL, 0, 20000, 0, 0, 0};
+  probe_options options = {0, NULL, 0, 20000, 0, 0, 0, 0};
   for (int i = 1; i < argc; ++i) {
     if (strcmp(argv[i], "--try-move") == 0) {
       options.try_move = 1;
@@ -224,11 +275,12 @@ static probe_options parse_options(int argc, char **argv) {
     else if (strcmp(argv[i - 1], "--garbage") == 0) options.garbage = atol(value);
     else if (strcmp(argv[i - 1], "--timeout-ms") == 0) options.timeout_ms = atol(value);
     else if (strcmp(argv[i - 1], "--expect-no-link-ms") == 0) options.expect_no_link_ms = atol(value);
+    else if (strcmp(argv[i - 1], "--random-commands") == 0) options.random_commands = atol(value);
     else fail("unknown option %s", argv[i - 1]);
   }
   if (options.port <= 0 || options.port > 65535 || !options.image) {
     fail("usage: qemu_rig_probe --port N --image image.bin [--garbage BYTES] [--try-move] "
-         "[--reconnect] [--expect-no-link-ms MS] [--timeout-ms MS]");
+         "[--reconnect] [--random-commands N] [--expect-no-link-ms MS] [--timeout-ms MS]");
   }
   return options;
 }
@@ -325,6 +377,19 @@ static uint64_t run_session(const probe_options *options, const build_info_recor
     request(&p, GP_MSG_MOVE, &gp_move_request_layout, &move, NULL, NULL, GP_STATUS_NOT_HOMED,
             deadline);
     printf("move before homing: refused with %s\n", gp_status_name(GP_STATUS_NOT_HOMED));
+  }
+
+  if (options->random_commands > 0) {
+    send_random_commands(&p, options->random_commands, deadline);
+    gp_status_reply after;
+    request(&p, GP_MSG_GET_STATUS, NULL, NULL, &gp_status_reply_layout, &after, GP_STATUS_OK,
+            deadline);
+    if (after.uptime_ticks <= status.uptime_ticks) {
+      fail("uptime went from %llu to %llu ticks: the MCU restarted during the random commands",
+           (unsigned long long)status.uptime_ticks, (unsigned long long)after.uptime_ticks);
+    }
+    printf("after random commands: state %s, fault %s, still up\n", gp_state_name(after.state),
+           gp_fault_name(after.fault_cause));
   }
 
   printf("identify: protocol %u.%u, firmware %.16s, build %.16s, board %.16s, tick %u Hz, "

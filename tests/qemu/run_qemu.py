@@ -8,7 +8,9 @@ against it; QEMU is always stopped, whatever happens.
 QEMU listens on port 0, so the kernel picks a free port and no other process can race for it;
 the port is read from QEMU's "waiting for connection" line and replaces every {port} (and
 tcp://127.0.0.1:{port}) in COMMAND. `wait=on` holds the guest until the command connects, so no
-early byte is lost; `-icount` makes guest time advance with executed instructions.
+early byte is lost; `nodelay=on` turns Nagle's algorithm off on QEMU's side (QEMU writes the
+guest's bytes one at a time: with Nagle, each reply waited ~40 ms for the host's delayed ACK);
+`-icount` makes guest time advance with executed instructions.
 --corrupt-last-byte boots a copy of the image with its last loaded flash byte inverted (the end
 of the initial values of .data, which nothing reads before the boot-time image check).
 Exit status: the command's, or 2 when QEMU did not start or the timeout expired.
@@ -60,7 +62,7 @@ def die_with_parent():
 def start_qemu(qemu, elf):
     command = [qemu, "-M", "netduinoplus2", "-nographic", "-monitor", "none",
                "-kernel", elf,
-               "-chardev", "socket,id=link,host=127.0.0.1,port=0,server=on,wait=on",
+               "-chardev", "socket,id=link,host=127.0.0.1,port=0,server=on,wait=on,nodelay=on",
                "-serial", "chardev:link",
                "-icount", "shift=4,sleep=off"]
     print("run_qemu.py: " + " ".join(command), flush=True)
