@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include <cstdio>
+#include <filesystem>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -63,5 +64,12 @@ class PeerProcess {
   FILE* stdout_ = nullptr;
   std::string pty_;
 };
+
+// A path in the temp directory unique to this process, for the peer's --link symlink.
+inline std::string temp_path(const std::string& name) {
+  return (std::filesystem::temp_directory_path() /
+          ("goniocal-test-" + std::to_string(::getpid()) + "-" + name))
+      .string();
+}
 
 }  // namespace goniocal::testing

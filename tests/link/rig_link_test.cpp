@@ -24,11 +24,6 @@ LinkOptions fast_options() {
   return o;
 }
 
-std::string temp_link(const std::string& name) {
-  return (std::filesystem::temp_directory_path() / ("goniocal-link-test-" + std::to_string(::getpid()) + "-" + name))
-      .string();
-}
-
 ErrorKind kind_of_open_failure(const std::string& port, std::string* message, LinkOptions options = fast_options()) {
   try {
     RigLink::open(port, options);
@@ -133,7 +128,7 @@ TEST(RigLink, LossyLineLosesNoCommandAndRunsNoneTwice) {
 }
 
 TEST(RigLink, ReconnectsWhenThePortVanishesAndComesBack) {
-  const std::string path = temp_link("vanish");
+  const std::string path = goniocal::testing::temp_path("vanish");
   PeerProcess peer({"--link", path, "--vanish-after-ms", "400", "--return-after-ms", "400"});
   LinkOptions options = fast_options();
   options.reconnect_interval = 50ms;

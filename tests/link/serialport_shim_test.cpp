@@ -28,12 +28,6 @@ std::string pointing_shim_at(const std::string& target) {
   return std::string("serial:") + shim_port;
 }
 
-std::string temp_link(const std::string& name) {
-  return (std::filesystem::temp_directory_path() /
-          ("goniocal-shim-test-" + std::to_string(::getpid()) + "-" + name))
-      .string();
-}
-
 TEST(SerialPortLink, CommandsRunExactlyOnceOverALossyLine) {
   PeerProcess peer({"--drop", "0.01", "--corrupt", "0.005", "--seed", "21", "--move-ms", "2"});
   LinkOptions options;
@@ -51,7 +45,7 @@ TEST(SerialPortLink, CommandsRunExactlyOnceOverALossyLine) {
 }
 
 TEST(SerialPortLink, ReconnectsWhenThePortVanishesAndComesBack) {
-  const std::string path = temp_link("vanish");
+  const std::string path = goniocal::testing::temp_path("vanish");
   PeerProcess peer({"--link", path, "--vanish-after-ms", "400", "--return-after-ms", "400"});
   LinkOptions options;
   options.reconnect_interval = 50ms;
