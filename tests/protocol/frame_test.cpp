@@ -160,8 +160,8 @@ TEST(Frame, DetectsEverySingleByteCorruption) {
   const gp_header next_h{GP_PROTOCOL_VERSION_MAJOR, 5, 3, GP_MSG_STOP, GP_FLAG_RELIABLE};
   const Bytes next = encode_frame(next_h, {});
   size_t corruptions = 0;
-  // Every byte between the two delimiters, every other value.
-  for (size_t pos = 1; pos + 1 < good.size(); ++pos) {
+  // Every byte, the delimiters included, every other value.
+  for (size_t pos = 0; pos < good.size(); ++pos) {
     for (int value = 0; value < 256; ++value) {
       if (value == good[pos]) continue;
       Bytes bad = good;
@@ -176,7 +176,7 @@ TEST(Frame, DetectsEverySingleByteCorruption) {
       ++corruptions;
     }
   }
-  EXPECT_EQ(corruptions, (good.size() - 2) * 255);
+  EXPECT_EQ(corruptions, good.size() * 255);
 }
 
 TEST(Frame, OverlongRunIsDiscardedUntilTheNextDelimiter) {
