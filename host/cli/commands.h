@@ -13,9 +13,11 @@ namespace goniocal::cli {
 // Add yours here and call it from main.cpp.
 void add_version_command(CLI::App& app, int& exit_code);
 void add_rig_commands(CLI::App& app, int& exit_code);  // ports, rig (group) + rig info; before other rig users
+void add_rig_control_commands(CLI::App& app, int& exit_code);  // rig status/home/move/trigger/config/..., emulator
 void add_chessboard_commands(CLI::App& app, int& exit_code);  // pattern, chessboard detect/calibrate
 void add_solve_commands(CLI::App& app, int& exit_code);  // solve, simulate, report, compare
 void add_camera_commands(CLI::App& app, int& exit_code);  // cameras, spot
 void add_flash_commands(CLI::App& app, int& exit_code);   // flash
+void add_run_commands(CLI::App& app, int& exit_code);     // run
 
 }  // namespace goniocal::cli

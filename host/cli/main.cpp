@@ -13,10 +13,12 @@ int main(int argc, char** argv) {
   int exit_code = 0;
   goniocal::cli::add_version_command(app, exit_code);
   goniocal::cli::add_rig_commands(app, exit_code);
+  goniocal::cli::add_rig_control_commands(app, exit_code);
   goniocal::cli::add_chessboard_commands(app, exit_code);
   goniocal::cli::add_solve_commands(app, exit_code);
   goniocal::cli::add_camera_commands(app, exit_code);
   goniocal::cli::add_flash_commands(app, exit_code);
+  goniocal::cli::add_run_commands(app, exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -9,7 +9,7 @@ goniocal_warnings(goniocal_fw_sim)
 
 # The emulator as a library (embeddable: the unattended run attaches a virtual camera to its
 # trigger hook) and as the goniocal-emulator program.
-add_library(goniocal_emulator STATIC emulator.cpp plant_config.cpp)
+add_library(goniocal_emulator STATIC emulator.cpp emulator_cli.cpp plant_config.cpp)
 target_include_directories(goniocal_emulator PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(goniocal_emulator PUBLIC goniocal_fw_sim PRIVATE nlohmann_json::nlohmann_json)
 goniocal_warnings(goniocal_emulator)

@@ -76,4 +76,9 @@ class Emulator {
   std::unique_ptr<Impl> impl_;
 };
 
+// The command line of goniocal-emulator (documented in emulator_cli.cpp): parses argv (argv[0]
+// is skipped), prints the endpoints, runs until SIGINT/SIGTERM or "quit". Returns the exit
+// code: 0, 2 for bad arguments, 3 for a bad plant file or an endpoint that cannot be opened.
+int emulator_main(int argc, char** argv);
+
 }  // namespace goniocal::sim
