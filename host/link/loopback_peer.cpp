@@ -7,13 +7,20 @@
 //   --garbage                answer every input with random bytes instead of the protocol
 //   --silent                 read everything, answer nothing
 //   --vanish-after-ms T --return-after-ms U   close the pty at T, offer a new one U ms later
-// It prints "PTY <path>" once ready (and keeps --link PATH pointing at the current pty).
+//   --tcp PORT               serve 127.0.0.1:PORT (0: any free port) instead of a pty
+// It prints "PTY <path>" (or "TCP 127.0.0.1:<port>") once ready, and keeps --link PATH
+// pointing at the current pty.
+#include <arpa/inet.h>
 #include <fcntl.h>
+#include <netinet/in.h>
+#include <netinet/tcp.h>
 #include <poll.h>
+#include <sys/socket.h>
 #include <csignal>
 #include <termios.h>
 #include <unistd.h>
 
+#include <cerrno>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -38,6 +45,7 @@ struct Options {
   bool garbage = false, silent = false;
   std::string link_path;
   long vanish_after_ms = -1, return_after_ms = 500, exit_after_ms = 300000, move_ms = 20;
+  int tcp_port = -1;  // >= 0: serve TCP on 127.0.0.1 instead of a pty (0 = any free port)
 };
 
 struct Pty {
@@ -350,7 +358,7 @@ class Peer {
   std::fprintf(stderr,
                "goniocal_loopback_peer: %s\nusage: goniocal_loopback_peer [--link PATH] [--drop P] [--corrupt P] "
                "[--seed N] [--protocol-major N] [--header-version N] [--garbage] [--silent] [--move-ms MS] "
-               "[--vanish-after-ms MS] [--return-after-ms MS] [--exit-after-ms MS]\n",
+               "[--vanish-after-ms MS] [--return-after-ms MS] [--exit-after-ms MS] [--tcp PORT]\n",
                why);
   std::exit(2);
 }
@@ -375,31 +383,40 @@ Options parse(int argc, char** argv) {
     else if (a == "--vanish-after-ms") o.vanish_after_ms = std::stol(value());
     else if (a == "--return-after-ms") o.return_after_ms = std::stol(value());
     else if (a == "--exit-after-ms") o.exit_after_ms = std::stol(value());
+    else if (a == "--tcp") o.tcp_port = std::stoi(value());
     else usage(("unknown option " + a).c_str());
   }
   if (o.vanish_after_ms >= 0 && o.link_path.empty()) usage("--vanish-after-ms needs --link");
+  if (o.tcp_port >= 0 && (!o.link_path.empty() || o.vanish_after_ms >= 0)) usage("--tcp serves no pty");
   return o;
 }
 
-}  // namespace
+using NowFn = uint32_t (*)();
 
-int main(int argc, char** argv) {
-  Options options = parse(argc, argv);
-  std::signal(SIGTERM, on_signal);
-  std::signal(SIGINT, on_signal);
-  std::signal(SIGPIPE, SIG_IGN);
-  const auto start = std::chrono::steady_clock::now();
-  auto now_ms = [&] {
-    return static_cast<uint32_t>(
-        std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::steady_clock::now() - start).count());
-  };
-  Peer peer(options);
+bool running(const Options& options, uint32_t now) {
+  return !stop_requested && now < static_cast<uint32_t>(options.exit_after_ms);
+}
+
+// Reads what is there on fd (waiting up to 2 ms) into the peer; false when the other end closed.
+bool pump(Peer& peer, int fd, NowFn now_ms) {
+  pollfd p{fd, POLLIN, 0};
+  if (::poll(&p, 1, 2) > 0 && (p.revents & (POLLIN | POLLHUP | POLLERR)) != 0) {
+    uint8_t buffer[512];
+    ssize_t n = ::read(fd, buffer, sizeof buffer);
+    if (n > 0) peer.receive(buffer, static_cast<size_t>(n), now_ms());
+    if (n == 0 || (n < 0 && errno != EAGAIN && errno != EINTR)) return false;
+  }
+  peer.poll(now_ms());
+  return true;
+}
+
+void serve_pty(Peer& peer, const Options& options, NowFn now_ms) {
   Pty pty = open_pty_pair(options.link_path);
   peer.set_fd(pty.master);
   std::printf("PTY %s\n", pty.path.c_str());
   std::fflush(stdout);
   long vanished_at = -1;
-  while (!stop_requested && now_ms() < static_cast<uint32_t>(options.exit_after_ms)) {
+  while (running(options, now_ms())) {
     const uint32_t now = now_ms();
     if (options.vanish_after_ms >= 0 && vanished_at < 0 && now >= options.vanish_after_ms) {
       close_pty(pty, options.link_path);
@@ -416,14 +433,69 @@ int main(int argc, char** argv) {
       ::usleep(5000);
       continue;
     }
-    pollfd p{pty.master, POLLIN, 0};
-    if (::poll(&p, 1, 2) > 0 && (p.revents & POLLIN) != 0) {
-      uint8_t buffer[512];
-      ssize_t n = ::read(pty.master, buffer, sizeof buffer);
-      if (n > 0) peer.receive(buffer, static_cast<size_t>(n), now_ms());
-    }
-    peer.poll(now_ms());
+    pump(peer, pty.master, now_ms);  // the peer holds the slave open: no hang-up to see
   }
   if (pty.master >= 0) close_pty(pty, options.link_path);
+}
+
+// One client at a time on 127.0.0.1 (like ser2net); a new client gets the same rig.
+void serve_tcp(Peer& peer, const Options& options, NowFn now_ms) {
+  int listener = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
+  int one = 1;
+  ::setsockopt(listener, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one);
+  sockaddr_in addr{};
+  addr.sin_family = AF_INET;
+  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  addr.sin_port = htons(static_cast<uint16_t>(options.tcp_port));
+  if (::bind(listener, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0 || ::listen(listener, 1) != 0) {
+    std::perror("goniocal_loopback_peer: tcp");
+    std::exit(1);
+  }
+  socklen_t len = sizeof addr;
+  ::getsockname(listener, reinterpret_cast<sockaddr*>(&addr), &len);
+  std::printf("TCP 127.0.0.1:%u\n", static_cast<unsigned>(ntohs(addr.sin_port)));
+  std::fflush(stdout);
+  int client = -1;
+  while (running(options, now_ms())) {
+    if (client < 0) {
+      pollfd p{listener, POLLIN, 0};
+      if (::poll(&p, 1, 5) > 0) {
+        client = ::accept4(listener, nullptr, nullptr, SOCK_NONBLOCK | SOCK_CLOEXEC);
+        ::setsockopt(client, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
+        peer.set_fd(client);
+      }
+      peer.poll(now_ms());
+      continue;
+    }
+    if (!pump(peer, client, now_ms)) {
+      ::close(client);
+      client = -1;
+      peer.set_fd(-1);
+    }
+  }
+  if (client >= 0) ::close(client);
+  ::close(listener);
+}
+
+std::chrono::steady_clock::time_point start_time;
+uint32_t elapsed_ms() {
+  return static_cast<uint32_t>(
+      std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::steady_clock::now() - start_time).count());
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Options options = parse(argc, argv);
+  std::signal(SIGTERM, on_signal);
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGPIPE, SIG_IGN);
+  start_time = std::chrono::steady_clock::now();
+  Peer peer(options);
+  if (options.tcp_port >= 0) {
+    serve_tcp(peer, options, elapsed_ms);
+  } else {
+    serve_pty(peer, options, elapsed_ms);
+  }
   return 0;
 }

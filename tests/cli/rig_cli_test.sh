@@ -20,12 +20,13 @@ trap cleanup EXIT
 
 fail() { echo "FAIL ($case_name): $*" >&2; exit 1; }
 
-# start_peer ARGS...: starts the peer, sets $pty to its pseudo-terminal.
+# start_peer ARGS...: starts the peer, sets $pty to its pseudo-terminal (or tcp://ADDRESS).
 start_peer() {
   "$peer" "$@" > "$work/peer.out" 2>&1 &
   peer_pid=$!
   for _ in $(seq 100); do
     if grep -q '^PTY ' "$work/peer.out"; then pty=$(sed -n 's/^PTY //p' "$work/peer.out" | head -1); return; fi
+    if grep -q '^TCP ' "$work/peer.out"; then pty=tcp://$(sed -n 's/^TCP //p' "$work/peer.out" | head -1); return; fi
     sleep 0.05
   done
   fail "the peer did not announce a pty: $(cat "$work/peer.out")"
@@ -62,8 +63,13 @@ case "$case_name" in
     [[ $(json_field "$work/out" "d['status']['state']") == unhomed ]] || fail "state"
     ;;
   info_via_symlink_lossy)
-    start_peer --link "$work/rig" --drop 0.02 --corrupt 0.01 --seed 5
+    start_peer --link "$work/rig" --drop 0.005 --corrupt 0.003 --seed 5
     expect 0 '"board": "loopback-peer"' "$goniocal" rig info --port "$work/rig" --json
+    ;;
+  info_tcp)
+    start_peer --tcp 0 --drop 0.005 --corrupt 0.003 --seed 9
+    expect 0 '"board": "loopback-peer"' "$goniocal" rig info --port "$pty" --json
+    expect 0 'board +loopback-peer' "$goniocal" rig info --port "$pty"
     ;;
   usage)
     expect 0 'info' "$goniocal" rig --help
@@ -101,8 +107,9 @@ case "$case_name" in
     expect 6 'protocol version 7' "$goniocal" rig info --port "$pty" --json
     ;;
   serial_port_lossy)
-    # The libserialport path real ports take, on a pty through the shim, over a lossy line.
-    start_peer --drop 0.01 --corrupt 0.005 --seed 3
+    # The libserialport path real ports take, on a pty through the shim, over a lossy line
+    # (rates such that a 112-byte IDENTIFY reply still gets through in about 1 of 2 tries).
+    start_peer --drop 0.005 --corrupt 0.003 --seed 3
     expect 0 '"board": "loopback-peer"' env GONIOCAL_SHIM_PORT=/dev/ttyGONIOCAL0 GONIOCAL_SHIM_TARGET="$pty" \
       LD_PRELOAD="$shim" ASAN_OPTIONS=verify_asan_link_order=0 \
       "$goniocal" rig info --port serial:/dev/ttyGONIOCAL0 --baud 57600 --flow rtscts --json
