@@ -156,10 +156,15 @@ TEST(RigLink, SendsHeartbeatsOnlyWhenAsked) {
   options.heartbeat_interval = 50ms;
   auto beating = RigLink::open(peer.pty(), options);
   const gp_link_counters start = beating->health().host;
-  std::this_thread::sleep_for(300ms);
-  const gp_link_counters end = beating->health().host;
-  EXPECT_GE(end.frames_sent - start.frames_sent, 3u);
-  EXPECT_GE(end.frames_received - start.frames_received, 3u) << "the rig answers them";
+  // Eventually three more frames each way, with no request from us (a generous bound, not a
+  // speed check).
+  gp_link_counters now = start;
+  for (int i = 0; i < 500 && (now.frames_sent - start.frames_sent < 3 || now.frames_received - start.frames_received < 3); ++i) {
+    std::this_thread::sleep_for(10ms);
+    now = beating->health().host;
+  }
+  EXPECT_GE(now.frames_sent - start.frames_sent, 3u);
+  EXPECT_GE(now.frames_received - start.frames_received, 3u) << "the rig answers them";
   EXPECT_EQ(beating->get_status().state, GP_STATE_UNHOMED) << "requests still match their replies";
 }
 
