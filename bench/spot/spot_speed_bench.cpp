@@ -143,7 +143,7 @@ void bench_aravis(int width, int height) {
   scene.read_noise = 1.0;
   scene.spots = {{width / 2.0 + 0.3, height / 2.0 - 0.4, 150 * 2 * M_PI * 4.0, 2.0, vision::SpotShape::gaussian}};
   const cv::Mat spot = vision::render_spot_image(scene);
-  fake.paint_with([&](std::uint8_t* data, std::size_t size, int w, int h, ArvPixelFormat) {
+  fake.paint_with([&](std::uint8_t* data, std::size_t size, int w, int h, ArvPixelFormat, double) {
     if (w == spot.cols && h == spot.rows && size >= spot.total()) std::memcpy(data, spot.data, spot.total());
   });
   auto cam = camera::open_camera(fake.serial());

@@ -1,6 +1,7 @@
 #include "camera/spot_pipeline.h"
 
 #include <algorithm>
+#include <limits>
 
 namespace goniocal::camera {
 
@@ -57,6 +58,7 @@ void SpotPipeline::work_loop() {
   for (;;) {
     Job job;
     vision::SpotOptions spot = options_.spot;
+    bool bad_frame = false;
     {
       std::unique_lock lock(mutex_);
       job_ready_.wait(lock, [this] { return stopping_ || !jobs_.empty() || grab_done_; });
@@ -64,14 +66,23 @@ void SpotPipeline::work_loop() {
       job = std::move(jobs_.front());
       jobs_.pop_front();
       if (options_.track_roi) spot.predicted = last_position_;
+      const std::pair<cv::Size, int> shape{job.frame.image.size(), job.frame.image.depth()};
+      if (!stream_shape_) stream_shape_ = std::pair{options_.expected_size.value_or(shape.first), shape.second};
+      bad_frame = shape != *stream_shape_;
     }
     if (!spot.full_scale) spot.full_scale = job.frame.full_scale();
     SpotMeasurement m;
     m.frame_id = job.frame.frame_id;
     m.camera_timestamp_ns = job.frame.camera_timestamp_ns;
     m.host_timestamp_ns = job.frame.host_timestamp_ns;
-    m.spot = vision::find_spot(job.frame.image, spot);
+    if (bad_frame) {
+      m.spot.u = m.spot.v = std::numeric_limits<double>::quiet_NaN();
+      m.spot.flags = vision::spot_bad_frame;
+    } else {
+      m.spot = vision::find_spot(job.frame.image, spot);
+    }
     std::lock_guard lock(mutex_);
+    stats_.bad_frames += bad_frame;
     if (m.spot.has_centre()) last_position_ = cv::Point2d(m.spot.u, m.spot.v);
     results_.emplace(job.sequence, std::move(m));
     ++stats_.measured;

@@ -32,6 +32,9 @@ struct PipelineOptions {
   std::size_t queue_capacity = 8;  // frames waiting for a worker; beyond it frames are dropped
   vision::SpotOptions spot;        // full_scale 0 = each frame's own full scale
   bool track_roi = true;
+  // Frames of another size or bit depth than this (default: the first frame's) are not measured:
+  // their result carries spot_bad_frame, so the sequence of results stays complete.
+  std::optional<cv::Size> expected_size;
   std::chrono::milliseconds grab_timeout{100};
 };
 
@@ -39,6 +42,7 @@ struct PipelineStats {
   std::uint64_t grabbed = 0;   // frames the grab thread received
   std::uint64_t dropped = 0;   // frames dropped because every worker was busy
   std::uint64_t measured = 0;  // spot results produced
+  std::uint64_t bad_frames = 0;  // frames of the wrong size or depth (flagged, not measured)
   StreamStats camera;
 };
 
@@ -75,6 +79,7 @@ class SpotPipeline {
   std::map<std::uint64_t, SpotMeasurement> results_;  // by sequence, waiting for their turn
   std::uint64_t next_sequence_ = 0, next_out_ = 0;
   std::optional<cv::Point2d> last_position_;
+  std::optional<std::pair<cv::Size, int>> stream_shape_;  // size and depth every frame must have
   std::exception_ptr grab_error_;
   bool stopping_ = false, grab_done_ = false;
   PipelineStats stats_;

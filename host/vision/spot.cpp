@@ -129,7 +129,7 @@ SpotResult measure_region(const cv::Mat& image, cv::Rect region, const SpotOptio
 std::vector<std::string> spot_flag_names(std::uint32_t flags) {
   static const std::pair<SpotFlag, const char*> names[] = {
       {spot_none, "no_spot"},   {spot_saturated, "saturated"},   {spot_truncated, "truncated"},
-      {spot_multiple, "multiple_spots"}, {spot_fit_failed, "fit_failed"}};
+      {spot_multiple, "multiple_spots"}, {spot_fit_failed, "fit_failed"}, {spot_bad_frame, "bad_frame"}};
   std::vector<std::string> out;
   for (const auto& [flag, name] : names)
     if (flags & flag) out.emplace_back(name);

@@ -20,6 +20,7 @@ enum SpotFlag : std::uint32_t {
   spot_truncated = 1u << 2,  // the spot touches the frame edge: its centre would be biased
   spot_multiple = 1u << 3,   // more than one spot above the minimum SNR: which one is the LED?
   spot_fit_failed = 1u << 4, // the refining estimator did not converge (centroid kept)
+  spot_bad_frame = 1u << 5,  // the frame was not measured: wrong size or format for this stream
 };
 
 // Names of the set flags, e.g. {"saturated", "truncated"}; empty when none.
@@ -61,7 +62,7 @@ struct SpotResult {
   std::uint32_t flags = spot_none;
   cv::Rect searched;             // the region that was searched
 
-  bool has_centre() const { return (flags & (spot_none | spot_multiple | spot_truncated)) == 0; }
+  bool has_centre() const { return (flags & (spot_none | spot_multiple | spot_truncated | spot_bad_frame)) == 0; }
   bool usable() const { return (flags & ~std::uint32_t(spot_fit_failed)) == 0; }
 };
 

@@ -7,5 +7,5 @@ goniocal_add_gtest(camera_unit_tests camera SOURCES pixel_format_test.cpp replay
 add_executable(camera_aravis_tests aravis_fake_camera_test.cpp)
 goniocal_warnings(camera_aravis_tests)
 target_link_libraries(camera_aravis_tests PRIVATE goniocal_camera goniocal_vision PkgConfig::ARAVIS GTest::gtest GTest::gtest_main)
-goniocal_add_script_test(aravis_fake_camera camera COMMAND camera_aravis_tests TIMEOUT 180)
+goniocal_add_script_test(aravis_fake_camera camera COMMAND camera_aravis_tests TIMEOUT 400)
 set_tests_properties(camera.aravis_fake_camera PROPERTIES RESOURCE_LOCK aravis_gige_loopback)

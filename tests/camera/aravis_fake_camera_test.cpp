@@ -5,6 +5,7 @@
 #include <cstring>
 
 #include "camera/camera.h"
+#include "camera/exposure_control.h"
 #include "camera/spot_pipeline.h"
 #include "fake_gige_camera.h"
 #include "io/error.h"
@@ -35,13 +36,13 @@ TEST(AravisFakeCamera, DiscoveryListsItAndItOpensBySerialAndAddress) {
     if (c.serial == fake.serial()) {
       listed = true;
       EXPECT_EQ(c.backend, "aravis");
-      EXPECT_EQ(c.address, "127.0.0.1");
+      EXPECT_EQ(c.address, fake.address());
       EXPECT_EQ(c.protocol, "GigEVision");
       EXPECT_TRUE(c.hardware_trigger);
     }
   EXPECT_TRUE(listed);
   EXPECT_EQ(open_camera(fake.serial())->info().serial, fake.serial());
-  EXPECT_EQ(open_camera("aravis:127.0.0.1")->info().serial, fake.serial());
+  EXPECT_EQ(open_camera("aravis:" + fake.address())->info().serial, fake.serial());
   EXPECT_EQ(open_camera("aravis:" + fake.device_id())->info().serial, fake.serial());
   try {
     open_camera("aravis:no-such-camera");
@@ -167,7 +168,7 @@ TEST(AravisFakeCamera, RenderedSpotThroughGigEIsMeasuredByThePipeline) {
   scene.read_noise = 1.0;
   scene.spots = {{141.3, 97.6, 150.0 * 2 * M_PI * 2.0 * 2.0, 2.0, vision::SpotShape::gaussian}};
   const cv::Mat spot = vision::render_spot_image(scene);
-  fake.paint_with([&](std::uint8_t* data, std::size_t size, int width, int height, ArvPixelFormat) {
+  fake.paint_with([&](std::uint8_t* data, std::size_t size, int width, int height, ArvPixelFormat, double) {
     if (width == spot.cols && height == spot.rows && size >= spot.total()) std::memcpy(data, spot.data, spot.total());
   });
   auto camera = open_camera(fake.serial());
@@ -184,6 +185,35 @@ TEST(AravisFakeCamera, RenderedSpotThroughGigEIsMeasuredByThePipeline) {
   }
   pipeline.stop();
   EXPECT_EQ(pipeline.stats().measured, 5u);
+}
+
+}  // namespace
+
+namespace {
+
+TEST(AravisFakeCamera, ExposureControlSettlesThroughTheCamera) {
+  FakeGigECamera fake("GCE");
+  // The painted spot's peak grows with the exposure the host sets: 0.1 DN per microsecond.
+  fake.paint_with([](std::uint8_t* data, std::size_t size, int width, int height, ArvPixelFormat, double exposure_us) {
+    vision::SpotScene scene;
+    scene.width = width;
+    scene.height = height;
+    scene.background = 10.0;
+    scene.read_noise = 1.0;
+    const double peak = 0.1 * exposure_us;
+    scene.spots = {{150.4, 110.8, peak * 2 * M_PI * 1.8 * 1.8, 1.8, vision::SpotShape::gaussian}};
+    const cv::Mat image = vision::render_spot_image(scene);
+    if (size >= image.total()) std::memcpy(data, image.data, image.total());
+  });
+  auto camera = open_camera(fake.serial());
+  camera->configure(software_triggered());
+  camera->start();
+  const ExposureOutcome outcome = settle_exposure(*camera, TriggerMode::software, 100.0, vision::SpotOptions{});
+  EXPECT_TRUE(outcome.settled);
+  EXPECT_FALSE(outcome.last.flags & vision::spot_saturated);
+  EXPECT_NEAR((outcome.last.background + outcome.last.peak) / 255.0, 0.6, 0.08);
+  EXPECT_NEAR(outcome.exposure_us, (0.6 * 255 - 10) / 0.1, 300.0);
+  EXPECT_LE(outcome.steps, 6);
 }
 
 }  // namespace

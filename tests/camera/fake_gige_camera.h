@@ -1,12 +1,17 @@
-// Aravis's own fake GigE Vision camera, run in this process on loopback, for tests and benchmarks
-// of the Aravis backend through the real library and the real GVCP/GVSP over UDP.
-// Only one camera can own 127.0.0.1:3956: a second one would bind the broadcast port only and
-// answer discovery while the first one serves its control traffic. The constructor therefore
-// waits until it is the only fake camera on loopback (other test processes finish), and CTest
-// serialises the tests that use it with RESOURCE_LOCK aravis_gige_loopback.
+// Aravis's own fake GigE Vision camera, run in this process, for tests and benchmarks of the Aravis
+// backend through the real library and the real GVCP/GVSP over UDP on this host.
+// Only one camera can own ADDRESS:3956: a second one on the same address would bind the
+// broadcast port only and answer discovery while the first one serves its control traffic. The
+// emulator's virtual camera serves on 127.0.0.1, so this one prefers another local IPv4 address
+// (traffic to it stays inside the host) and falls back to loopback; on each candidate it checks
+// that no other fake camera answers from that address, and waits for one to become free. CTest
+// also serialises the tests that use it with RESOURCE_LOCK aravis_gige_loopback.
 #pragma once
 
+#include <arpa/inet.h>
 #include <arv.h>
+#include <ifaddrs.h>
+#include <netinet/in.h>
 
 #include <chrono>
 #include <functional>
@@ -14,6 +19,7 @@
 #include <string>
 #include <thread>
 #include <unistd.h>
+#include <vector>
 
 #include "camera/aravis_camera.h"
 
@@ -21,18 +27,26 @@ namespace goniocal::testing {
 
 class FakeGigECamera {
  public:
-  // Draws one frame into `data` (width x height Mono8 or Mono16 little-endian).
-  using Painter = std::function<void(std::uint8_t* data, std::size_t size, int width, int height, ArvPixelFormat)>;
+  // Draws one frame into `data` (width x height Mono8 or Mono16 little-endian) at the camera's
+  // current exposure time.
+  using Painter = std::function<void(std::uint8_t* data, std::size_t size, int width, int height, ArvPixelFormat,
+                                     double exposure_us)>;
 
   explicit FakeGigECamera(const std::string& serial_prefix, double gvsp_lost_ratio = 0.0)
       : serial_(serial_prefix + std::to_string(getpid() % 100000)) {
-    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(90);
-    for (;;) {
-      camera_ = arv_gv_fake_camera_new_full("127.0.0.1", serial_.c_str(), nullptr);
-      if (camera_ && arv_gv_fake_camera_is_running(camera_) && alone_on_loopback()) break;
-      g_clear_object(&camera_);
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+    while (!camera_) {
+      for (const std::string& address : candidate_addresses()) {
+        camera_ = arv_gv_fake_camera_new_full(address.c_str(), serial_.c_str(), nullptr);
+        if (camera_ && arv_gv_fake_camera_is_running(camera_) && alone_on(address)) {
+          address_ = address;
+          break;
+        }
+        g_clear_object(&camera_);
+      }
+      if (camera_) break;
       if (std::chrono::steady_clock::now() > deadline)
-        throw std::runtime_error("another fake GigE camera kept 127.0.0.1:3956 for 90 s");
+        throw std::runtime_error("every local address had another fake GigE camera on port 3956 for 120 s");
       std::this_thread::sleep_for(std::chrono::milliseconds(500));
     }
     if (gvsp_lost_ratio > 0.0) g_object_set(camera_, "gvsp-lost-ratio", gvsp_lost_ratio, nullptr);
@@ -44,6 +58,7 @@ class FakeGigECamera {
   FakeGigECamera& operator=(const FakeGigECamera&) = delete;
 
   const std::string& serial() const { return serial_; }
+  const std::string& address() const { return address_; }
   std::string device_id() const { return "Aravis-Fake-" + serial_; }
   ArvFakeCamera* fake() { return arv_gv_fake_camera_get_fake_camera(camera_); }
 
@@ -56,22 +71,40 @@ class FakeGigECamera {
   void vanish() { g_clear_object(&camera_); }
 
  private:
-  bool alone_on_loopback() {
+  // Non-loopback IPv4 addresses of this host first, then 127.0.0.1.
+  static std::vector<std::string> candidate_addresses() {
+    std::vector<std::string> addresses;
+    ifaddrs* list = nullptr;
+    if (getifaddrs(&list) == 0) {
+      for (ifaddrs* i = list; i; i = i->ifa_next) {
+        if (!i->ifa_addr || i->ifa_addr->sa_family != AF_INET) continue;
+        char text[INET_ADDRSTRLEN];
+        inet_ntop(AF_INET, &reinterpret_cast<sockaddr_in*>(i->ifa_addr)->sin_addr, text, sizeof text);
+        if (std::string(text).rfind("127.", 0) != 0) addresses.emplace_back(text);
+      }
+      freeifaddrs(list);
+    }
+    addresses.emplace_back("127.0.0.1");
+    return addresses;
+  }
+
+  bool alone_on(const std::string& address) {
     for (const auto& c : camera::list_aravis_cameras())
-      if (c.address == "127.0.0.1" && c.serial != serial_) return false;
+      if (c.address == address && c.serial != serial_) return false;
     return true;
   }
 
-  static void fill(ArvBuffer* buffer, void* self, guint32, guint32, ArvPixelFormat format) {
+  static void fill(ArvBuffer* buffer, void* self, guint32 exposure_us, guint32, ArvPixelFormat format) {
     // The buffer reports no size while it is being filled; the fake camera has checked that it
     // holds the payload, width x height pixels of the current format.
     auto* data = static_cast<std::uint8_t*>(const_cast<void*>(arv_buffer_get_data(buffer, nullptr)));
     const int width = arv_buffer_get_image_width(buffer), height = arv_buffer_get_image_height(buffer);
     const std::size_t size = std::size_t(width) * std::size_t(height) * (format == ARV_PIXEL_FORMAT_MONO_16 ? 2 : 1);
-    static_cast<FakeGigECamera*>(self)->painter_(data, size, width, height, format);
+    static_cast<FakeGigECamera*>(self)->painter_(data, size, width, height, format, double(exposure_us));
   }
 
   std::string serial_;
+  std::string address_;
   ArvGvFakeCamera* camera_ = nullptr;
   Painter painter_;
 };

@@ -125,6 +125,25 @@ TEST_F(RecordedRun, PipelineMeasuresEveryFrameInOrderWithTwoWorkers) {
   EXPECT_EQ(stats.measured, std::uint64_t(n));
 }
 
+TEST_F(RecordedRun, AFrameOfTheWrongSizeIsFlaggedAndTheSequenceStaysWhole) {
+  record(3);
+  cv::imwrite((dir_ / "frame001.png").string(), cv::Mat(50, 60, CV_16U, cv::Scalar(100)));  // replaces frame 1
+  auto camera = open_camera("replay:" + dir_.string());
+  camera->configure({});
+  camera->start();
+  SpotPipeline pipeline(*camera, PipelineOptions{});
+  std::vector<std::uint32_t> flags;
+  for (int i = 0; i < 3; ++i) {
+    std::optional<SpotMeasurement> m = pipeline.next(std::chrono::milliseconds(5000));
+    ASSERT_TRUE(m);
+    EXPECT_EQ(m->frame_id, std::uint64_t(i));
+    flags.push_back(m->spot.flags);
+  }
+  EXPECT_EQ(flags, (std::vector<std::uint32_t>{0, vision::spot_bad_frame, 0}));
+  EXPECT_EQ(pipeline.stats().bad_frames, 1u);
+  EXPECT_EQ(vision::spot_flag_names(flags[1]), std::vector<std::string>{"bad_frame"});
+}
+
 TEST_F(RecordedRun, PipelineRethrowsTheGrabErrorAfterTheGoodFrames) {
   record(2);
   std::FILE* f = std::fopen((dir_ / "frame999.png").c_str(), "w");
