@@ -2,7 +2,7 @@
 # Modules: io (errors, atomic files, journals), transport, link, rig, camera, vision (spot),
 # chessboard, model (the camera model), calib (solvers), report (plots), flash (AN3155),
 # acquisition; cli holds the thin `goniocal` front end.
-set(GONIOCAL_HOST_MODULES io transport link rig flash camera vision chessboard model calib report acquisition)
+set(GONIOCAL_HOST_MODULES io transport link rig flash camera vision chessboard model calib report acquisition emulation)
 foreach(module IN LISTS GONIOCAL_HOST_MODULES)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
     add_subdirectory(${module})

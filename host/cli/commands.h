@@ -18,5 +18,6 @@ void add_chessboard_commands(CLI::App& app, int& exit_code);  // pattern, chessb
 void add_solve_commands(CLI::App& app, int& exit_code);  // solve, simulate, report, compare
 void add_camera_commands(CLI::App& app, int& exit_code);  // cameras, spot
 void add_flash_commands(CLI::App& app, int& exit_code);   // flash
+void add_run_commands(CLI::App& app, int& exit_code);     // run
 
 }  // namespace goniocal::cli

@@ -18,6 +18,7 @@ int main(int argc, char** argv) {
   goniocal::cli::add_solve_commands(app, exit_code);
   goniocal::cli::add_camera_commands(app, exit_code);
   goniocal::cli::add_flash_commands(app, exit_code);
+  goniocal::cli::add_run_commands(app, exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

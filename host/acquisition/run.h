@@ -1,0 +1,58 @@
+// The unattended calibration run: for every planned position, move, wait for the firmware's
+// settled-and-triggered event, take the frame that trigger released, centroid the LED and
+// journal the firmware's latched angles with the spot. Then solve, export and report.
+//
+// The run directory holds everything: plan.json, rig.json (the rig and camera identity),
+// journal (append-only), observations.csv, RESULT.json and the exports. --resume continues a
+// run from its journal: every completed position is kept once, the interrupted one is redone.
+#pragma once
+
+#include <filesystem>
+#include <functional>
+#include <string>
+
+#include "acquisition/plan.h"
+
+namespace goniocal::acquisition {
+
+struct RunOptions {
+  std::filesystem::path directory;
+  bool resume = false;
+  std::string port;           // rig controller: serial device, pty or tcp://
+  std::string camera;         // camera spec for camera::open_camera ("aravis:ID", ...)
+  int trigger_line = 0;       // camera input the rig's trigger output is wired to
+  int roi_size = 256;         // camera-side ROI around the predicted spot, pixels (0: full frame)
+  int max_attempts = 4;       // per position, for lost frames, missing spots and link trouble
+  std::string on_pass;        // shell command run before each pass; {point} is replaced by its id
+  std::filesystem::path truth;  // a RESULT.json of the ground truth (emulator) to print beside ours
+  bool progress = true;
+  std::function<void(const std::string&)> log;  // plain lines for the person (stderr by default)
+};
+
+struct RunSummary {
+  size_t positions_planned = 0;
+  size_t positions_measured = 0;  // this session
+  size_t positions_kept = 0;      // from the journal of an earlier session
+  size_t attempts_redone = 0;     // positions tried again (lost frame, no spot, link retry)
+  double max_drift_px = 0;        // largest zero-position spot drift
+  std::filesystem::path result;   // RESULT.json
+};
+
+// Runs (or resumes) a calibration. Throws Error with a message that says what to do when it
+// must stop: rig fault (7), lost rig (5), lost camera (4). The journal stays consistent.
+RunSummary run_calibration(const Plan& plan, const RunOptions& options);
+
+// Solves what the journal of a run directory holds and writes observations.csv, RESULT.json,
+// the exports and the report. Used at the end of a run and by `goniocal solve RUN_DIR`.
+std::filesystem::path solve_run_directory(const std::filesystem::path& directory, const Plan& plan,
+                                          const std::function<void(const std::string&)>& log);
+
+// The largest distance of a zero-position spot from the first one of its pass, pixels: the
+// drift of camera, table or LED over the run.
+struct JournalContents;
+double max_zero_drift_px(const JournalContents& journal);
+
+// What a dry run prints: the positions, the estimated duration, the expected uncertainty.
+std::string describe_plan(const Plan& plan);
+
+}  // namespace goniocal::acquisition

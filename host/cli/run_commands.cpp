@@ -1,0 +1,105 @@
+// `goniocal run`: the unattended calibration, and its dry run.
+#include <CLI/CLI.hpp>
+#include <cmath>
+#include <cstdio>
+#include <memory>
+
+#include "acquisition/plan.h"
+#include "acquisition/run.h"
+#include "calib/result.h"
+#include "cli/commands.h"
+#include "io/error.h"
+#include "model/camera_model.h"
+
+namespace goniocal::cli {
+namespace {
+
+struct RunCommandOptions {
+  std::string plan_file;
+  acquisition::RunOptions run;
+  std::string directory;
+  std::string truth;
+  bool dry_run = false;
+  bool no_progress = false;
+  std::vector<double> psi, phi;  // from:to:step overrides
+};
+
+acquisition::AxisRange range_from(const std::vector<double>& v, const char* name) {
+  if (v.size() != 3) throw Error(ErrorKind::usage, std::string("--") + name + " takes FROM TO STEP in degrees");
+  acquisition::AxisRange r{v[0], v[1], v[2]};
+  if (!(r.step_deg > 0) || r.to_deg < r.from_deg) {
+    throw Error(ErrorKind::usage, std::string("--") + name + ": need FROM <= TO and STEP > 0");
+  }
+  return r;
+}
+
+// Ours next to the emulator's ground truth, with how many sigmas apart each parameter is.
+void print_against_truth(const calib::CalibrationResult& ours, const calib::CalibrationResult& truth) {
+  std::printf("%-4s %16s %12s %16s %8s\n", "", "calibrated", "sigma", "ground truth", "|d|/sig");
+  for (int i = 0; i < model::kIntrinsicCount; ++i) {
+    const auto k = static_cast<size_t>(i);
+    const double sigma = ours.std[k];
+    const double d = ours.intrinsics[k] - truth.intrinsics[k];
+    std::printf("%-4s %16.6g %12.3g %16.6g %8s\n", std::string(model::kIntrinsicNames[k]).c_str(), ours.intrinsics[k],
+                sigma, truth.intrinsics[k],
+                std::isfinite(sigma) && sigma > 0 ? std::to_string(std::abs(d) / sigma).substr(0, 5).c_str() : "held");
+  }
+  std::printf("rms %.4f px (u) %.4f px (v), %zu observations, model %s\n", ours.rms_u_px, ours.rms_v_px,
+              ours.n_observations, ours.model.c_str());
+}
+
+void run(RunCommandOptions& o) {
+  namespace fs = std::filesystem;
+  acquisition::Plan plan;
+  if (o.run.resume) {
+    plan = acquisition::load_plan((fs::path(o.directory) / "plan.json").string());
+  } else if (!o.plan_file.empty()) {
+    plan = acquisition::load_plan(o.plan_file);
+  }
+  if (!o.psi.empty()) plan.psi = range_from(o.psi, "psi");
+  if (!o.phi.empty()) plan.phi = range_from(o.phi, "phi");
+  if (o.dry_run) {
+    std::printf("%s", acquisition::describe_plan(plan).c_str());
+    return;
+  }
+  if (o.directory.empty()) throw Error(ErrorKind::usage, "--dir DIR is required for a run");
+  if (o.run.port.empty() || o.run.camera.empty()) throw Error(ErrorKind::usage, "--port and --camera are required for a run");
+  o.run.directory = o.directory;
+  o.run.progress = !o.no_progress;
+  std::printf("%s", acquisition::describe_plan(plan).c_str());
+  const acquisition::RunSummary summary = acquisition::run_calibration(plan, o.run);
+  std::printf("run: %zu positions, %zu measured now, %zu kept from the journal, %zu retries; max zero drift %.3f px\n",
+              summary.positions_planned, summary.positions_measured, summary.positions_kept, summary.attempts_redone,
+              summary.max_drift_px);
+  std::printf("result: %s\n", summary.result.string().c_str());
+  const calib::CalibrationResult ours = calib::read_result_json(summary.result);
+  if (!o.truth.empty()) print_against_truth(ours, calib::read_result_json(o.truth));
+}
+
+}  // namespace
+
+void add_run_commands(CLI::App& app, int& exit_code) {
+  auto o = std::make_shared<RunCommandOptions>();
+  auto* cmd = app.add_subcommand("run", "Run (or resume) an unattended rotary-table calibration");
+  cmd->add_option("plan", o->plan_file, "Plan file (JSON); default: the published 25x25 grid")->check(CLI::ExistingFile);
+  cmd->add_option("--dir", o->directory, "Run directory (plan, journal, results)");
+  cmd->add_flag("--resume", o->run.resume, "Continue the run in --dir from its journal");
+  cmd->add_option("--port", o->run.port, "Rig controller: serial device, pty path or tcp://HOST:PORT");
+  cmd->add_option("--camera", o->run.camera, "Camera: aravis:ID, v4l2:/dev/videoN or replay:DIR");
+  cmd->add_option("--trigger-line", o->run.trigger_line, "Camera input wired to the rig's trigger output")->check(CLI::Range(0, 7));
+  cmd->add_option("--roi", o->run.roi_size, "Camera-side ROI around the predicted spot, pixels (0: full frame)")
+      ->check(CLI::Range(0, 65535));
+  cmd->add_option("--psi", o->psi, "Outer axis FROM TO STEP, degrees")->expected(3);
+  cmd->add_option("--phi", o->phi, "Inner axis FROM TO STEP, degrees")->expected(3);
+  cmd->add_option("--on-pass", o->run.on_pass, "Shell command before each pass ({point} = its LED id), e.g. to switch LEDs");
+  cmd->add_option("--truth", o->truth, "Ground-truth RESULT.json (the emulator's) to print beside the calibration")
+      ->check(CLI::ExistingFile);
+  cmd->add_flag("--dry-run", o->dry_run, "Print the plan and its duration estimate, move nothing");
+  cmd->add_flag("--no-progress", o->no_progress, "No progress bar");
+  cmd->callback([o, &exit_code] {
+    run(*o);
+    exit_code = 0;
+  });
+}
+
+}  // namespace goniocal::cli

@@ -1,0 +1,210 @@
+#include "emulation/emulated_rig.h"
+
+#include <sys/socket.h>
+#include <sys/un.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "calib/rotary_solver.h"
+#include "io/error.h"
+
+namespace goniocal::emulation {
+namespace {
+
+using nlohmann::json;
+
+[[noreturn]] void bad(const std::string& path, const std::string& what) {
+  throw Error(ErrorKind::bad_input, "scene '" + path + "': " + what);
+}
+
+Eigen::Vector3d vector3(const json& j, const std::string& key, const std::string& path) {
+  const json& v = j.at(key);
+  if (!v.is_array() || v.size() != 3) bad(path, "'" + key + "' must be an array of 3 numbers");
+  Eigen::Vector3d out;
+  for (int i = 0; i < 3; ++i) {
+    if (!v[static_cast<size_t>(i)].is_number()) bad(path, "'" + key + "' must be an array of 3 numbers");
+    out[i] = v[static_cast<size_t>(i)].get<double>();
+    if (!std::isfinite(out[i])) bad(path, "'" + key + "' holds a non-finite number");
+  }
+  return out;
+}
+
+}  // namespace
+
+Scene load_scene(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) bad(path, "cannot be opened");
+  json j;
+  try {
+    j = json::parse(in);
+  } catch (const json::parse_error& e) {
+    bad(path, std::string("not valid JSON: ") + e.what());
+  }
+  if (!j.is_object()) bad(path, "must be a JSON object");
+  Scene scene;
+  for (const auto& [key, value] : j.items()) {
+    if (key == "intrinsics") {
+      if (!value.is_object()) bad(path, "'intrinsics' must be an object");
+      for (const auto& [name, x] : value.items()) {
+        auto index = model::intrinsic_index(name);
+        if (!index) bad(path, "'intrinsics." + name + "' is not a parameter of the model");
+        if (!x.is_number()) bad(path, "'intrinsics." + name + "' must be a number");
+        scene.truth.intrinsics[static_cast<size_t>(*index)] = x.get<double>();
+      }
+    } else if (key == "rotation_deg") {
+      scene.truth.rotation_deg = vector3(j, key, path);
+    } else if (key == "t_rc_mm") {
+      scene.truth.t_rc_mm = vector3(j, key, path);
+    } else if (key == "points") {
+      if (!value.is_array() || value.empty()) bad(path, "'points' must be a non-empty array");
+      scene.truth.points.clear();
+      for (size_t i = 0; i < value.size(); ++i) {
+        const json& p = value[i];
+        calib::SimulatedPoint point;
+        const std::string where = "points[" + std::to_string(i) + "]";
+        if (!p.is_object() || !p.contains("id") || !p.at("id").is_string()) bad(path, "'" + where + ".id' is missing");
+        point.id = p.at("id").get<std::string>();
+        if (p.contains("distance_m")) {
+          if (!p.at("distance_m").is_number() || !(p.at("distance_m").get<double>() > 0)) {
+            bad(path, "'" + where + ".distance_m' must be a positive number");
+          }
+          point.distance_m = p.at("distance_m").get<double>();
+        }
+        if (p.contains("direction")) {
+          point.direction = vector3(p, "direction", path);
+          if (point.direction.norm() < 1e-9) bad(path, "'" + where + ".direction' is zero");
+          point.direction.normalize();
+        }
+        scene.truth.points.push_back(point);
+      }
+    } else if (key == "lit") {
+      if (!value.is_string()) bad(path, "'lit' must be a point id");
+      scene.lit_point = value.get<std::string>();
+    } else {
+      bad(path, "unknown key '" + key + "'");
+    }
+  }
+  return scene;
+}
+
+EmulatedRig::EmulatedRig(const sim::EmulatorOptions& emulator_options, const Scene& scene,
+                         const VirtualCameraOptions& camera)
+    : scene_(scene) {
+  calib::SimulationConfig truth_only = scene.truth;
+  truth_only.psi = {0, 0, 1};
+  truth_only.phi = {0, 0, 1};
+  truth_only.noise_px = 0;
+  truth_ = calib::simulate(truth_only).truth;
+  lit_ = scene.lit_point.empty() ? scene.truth.points.front().id : scene.lit_point;
+  camera_ = std::make_unique<VirtualCamera>(camera);
+  emulator_ = std::make_unique<sim::Emulator>(emulator_options);
+  emulator_->add_trigger_hook([this](const sim::TriggerEvent& event) { on_trigger(event); });
+}
+
+EmulatedRig::~EmulatedRig() {
+  stop();
+  if (control_thread_.joinable()) control_thread_.join();
+  if (control_fd_ >= 0) ::close(control_fd_);
+  if (!control_path_.empty()) ::unlink(control_path_.c_str());
+}
+
+void EmulatedRig::on_trigger(const sim::TriggerEvent& event) {
+  std::string lit;
+  {
+    std::lock_guard lock(lit_mutex_);
+    lit = lit_;
+  }
+  calib::Observation where;
+  where.point = lit;
+  // The camera sees the table where it truly is, not where the encoders say it is.
+  where.psi_deg = event.from_index_deg[0];
+  where.phi_deg = event.from_index_deg[1];
+  double uv[2];
+  std::optional<SpotInView> spot;
+  if (!lit.empty() && calib::predict_observation(truth_, where, uv)) spot = SpotInView{uv[0], uv[1]};
+  camera_->trigger(spot);
+}
+
+std::string EmulatedRig::command(const std::string& line) {
+  std::istringstream words(line);
+  std::string verb;
+  words >> verb;
+  if (verb == "led") {
+    std::string id;
+    words >> id;
+    if (id != "off") {
+      bool known = false;
+      for (const auto& p : truth_.points) known |= p.id == id;
+      if (!known) return "error led: no point '" + id + "' in the scene";
+    }
+    std::lock_guard lock(lit_mutex_);
+    lit_ = id == "off" ? "" : id;
+    return "ok led " + id;
+  }
+  if (verb == "camera-drop") {
+    double p = -1;
+    words >> p;
+    if (!(p >= 0 && p <= 1)) return "error camera-drop needs a probability in [0, 1]";
+    camera_->set_drop_ratio(p);
+    return "ok camera-drop";
+  }
+  if (verb == "camera-vanish") {
+    camera_->vanish();
+    return "ok camera-vanish";
+  }
+  if (verb == "camera-status") {
+    return "ok triggers " + std::to_string(camera_->triggers()) + " rendered " +
+           std::to_string(camera_->frames_rendered()) + " dropped " + std::to_string(camera_->frames_dropped());
+  }
+  return emulator_->command(line);
+}
+
+void EmulatedRig::serve_control(const std::string& socket_path) {
+  sockaddr_un address{};
+  address.sun_family = AF_UNIX;
+  if (socket_path.size() >= sizeof address.sun_path) throw Error(ErrorKind::usage, "control socket path too long");
+  std::strcpy(address.sun_path, socket_path.c_str());
+  ::unlink(socket_path.c_str());
+  control_fd_ = ::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
+  if (control_fd_ < 0 || ::bind(control_fd_, reinterpret_cast<sockaddr*>(&address), sizeof address) != 0 ||
+      ::listen(control_fd_, 4) != 0) {
+    throw Error(ErrorKind::device, "cannot serve the control socket " + socket_path + ": " + std::strerror(errno));
+  }
+  control_path_ = socket_path;
+  control_thread_ = std::thread([this] {
+    while (!stopping_) {
+      int client = ::accept(control_fd_, nullptr, nullptr);
+      if (client < 0) continue;
+      std::string pending;
+      char buffer[512];
+      ssize_t n;
+      while ((n = ::read(client, buffer, sizeof buffer)) > 0) {
+        pending.append(buffer, static_cast<size_t>(n));
+        size_t nl;
+        while ((nl = pending.find('\n')) != std::string::npos) {
+          std::string line = pending.substr(0, nl);
+          pending.erase(0, nl + 1);
+          if (!line.empty() && line.back() == '\r') line.pop_back();
+          const std::string reply = (line.empty() ? std::string("error empty command") : command(line)) + "\n";
+          if (::write(client, reply.data(), reply.size()) < 0) break;
+        }
+      }
+      ::close(client);
+    }
+  });
+}
+
+void EmulatedRig::run() { emulator_->run(); }
+
+void EmulatedRig::stop() {
+  if (stopping_.exchange(true)) return;
+  emulator_->stop();
+  if (control_fd_ >= 0) ::shutdown(control_fd_, SHUT_RDWR);
+}
+
+}  // namespace goniocal::emulation

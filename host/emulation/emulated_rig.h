@@ -1,0 +1,65 @@
+// The emulated rig: the real firmware core on the simulated table (sim::Emulator) with a
+// virtual measuring camera whose LED images follow a ground-truth camera model. It is what the
+// README's demo and the end-to-end tests calibrate: the host sees a serial port and a GigE
+// Vision camera, exactly as on a real rig.
+#pragma once
+
+#include <atomic>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+
+#include "calib/simulate.h"
+#include "emulation/virtual_camera.h"
+#include "emulator.h"
+
+namespace goniocal::emulation {
+
+// What the camera sees: the camera model, its pose on the table and the LEDs. The defaults are
+// the published experiment's camera, slightly rotated on the table, one LED at 3.75 m.
+struct Scene {
+  calib::SimulationConfig truth;  // camera, intrinsics, rotation_deg, t_rc_mm, points
+  std::string lit_point;          // the LED that is on; "" = the first
+};
+
+// Reads a scene file (JSON: {"intrinsics": {ax...}, "rotation_deg": [x,y,z], "t_rc_mm": [x,y,z],
+// "points": [{"id", "distance_m", "direction": [x,y,z]}], "lit": "id"}); absent keys keep the
+// defaults. Throws Error(bad_input) naming the file and key.
+Scene load_scene(const std::string& path);
+
+class EmulatedRig {
+ public:
+  EmulatedRig(const sim::EmulatorOptions& emulator_options, const Scene& scene, const VirtualCameraOptions& camera);
+  ~EmulatedRig();
+
+  sim::Emulator& emulator() { return *emulator_; }
+  VirtualCamera& camera() { return *camera_; }
+  const calib::CalibrationResult& truth() const { return truth_; }
+
+  // Control commands: "led ID", "camera-drop P", "camera-vanish", and everything
+  // sim::Emulator::command() understands. Returns "ok ..." or "error ...".
+  std::string command(const std::string& line);
+
+  // Serves command() on a Unix socket, one command per line, one reply per line.
+  void serve_control(const std::string& socket_path);
+
+  void run();  // until stop()
+  void stop();
+
+ private:
+  void on_trigger(const sim::TriggerEvent& event);
+
+  Scene scene_;
+  calib::CalibrationResult truth_;
+  std::unique_ptr<VirtualCamera> camera_;
+  std::unique_ptr<sim::Emulator> emulator_;
+  std::mutex lit_mutex_;
+  std::string lit_;
+  int control_fd_ = -1;
+  std::string control_path_;
+  std::thread control_thread_;
+  std::atomic<bool> stopping_{false};
+};
+
+}  // namespace goniocal::emulation

@@ -1,0 +1,149 @@
+#include "emulation/virtual_camera.h"
+
+#include <arv.h>
+#include <unistd.h>
+
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+
+#include "io/error.h"
+
+namespace goniocal::emulation {
+namespace {
+
+// The stock fake camera's GenICam description with Line0 given the value that makes the fake
+// camera wait for the TriggerSoftware register, and Software moved out of its way.
+std::string rig_genicam_xml() {
+  ArvFakeCamera* stock = arv_fake_camera_new("goniocal-xml");
+  size_t size = 0;
+  const char* xml = arv_fake_camera_get_genicam_xml(stock, &size);
+  std::string text(xml, size);
+  g_object_unref(stock);
+  const std::string line0 = "<EnumEntry Name=\"Line0\" NameSpace=\"Standard\">\n\t\t\t<Value>0</Value>";
+  const std::string software = "<EnumEntry Name=\"Software\" NameSpace=\"Standard\">\n\t\t\t<Value>1</Value>";
+  const size_t a = text.find(line0), b = text.find(software);
+  if (a == std::string::npos || b == std::string::npos) {
+    throw Error(ErrorKind::internal, "this Aravis' fake camera XML has no TriggerSource Line0/Software entries to rewire");
+  }
+  text.replace(b, software.size(), "<EnumEntry Name=\"Software\" NameSpace=\"Standard\">\n\t\t\t<Value>2</Value>");
+  text.replace(a, line0.size(), "<EnumEntry Name=\"Line0\" NameSpace=\"Standard\">\n\t\t\t<Value>1</Value>");
+  return text;
+}
+
+}  // namespace
+
+VirtualCamera::VirtualCamera(const VirtualCameraOptions& options) : options_(options), rng_(options.seed) {
+  if (options.serial.empty() || options.serial.size() > 15) {
+    throw Error(ErrorKind::usage, "camera serial '" + options.serial + "' must have 1 to 15 characters");
+  }
+  genicam_path_ = (std::filesystem::temp_directory_path() /
+                   ("goniocal-rig-camera-" + std::to_string(::getpid()) + ".xml"))
+                      .string();
+  std::ofstream(genicam_path_) << rig_genicam_xml();
+  camera_ = arv_gv_fake_camera_new_full(options.interface_address.c_str(), options.serial.c_str(), genicam_path_.c_str());
+  if (!camera_ || !arv_gv_fake_camera_is_running(camera_) || !ARV_IS_FAKE_CAMERA(arv_gv_fake_camera_get_fake_camera(camera_))) {
+    g_clear_object(&camera_);
+    std::filesystem::remove(genicam_path_);
+    throw Error(ErrorKind::device, "the emulated camera cannot serve GigE Vision on " + options.interface_address +
+                                       " (is another fake camera bound to port 3956?)");
+  }
+  // The default 25 Hz limit would add up to 40 ms between a trigger and its frame.
+  arv_fake_camera_set_trigger_frequency(fake(), 2000.0);
+  arv_fake_camera_set_fill_pattern(
+      fake(),
+      [](ArvBuffer* buffer, void* self, guint32 exposure_us, guint32 gain, ArvPixelFormat format) {
+        fill(buffer, self, exposure_us, gain, static_cast<int>(format));
+      },
+      this);
+}
+
+VirtualCamera::~VirtualCamera() {
+  vanish();
+  std::error_code ignored;
+  std::filesystem::remove(genicam_path_, ignored);
+}
+
+ArvFakeCamera* VirtualCamera::fake() const { return arv_gv_fake_camera_get_fake_camera(camera_); }
+
+std::string VirtualCamera::device_id() const { return "Aravis-Fake-" + options_.serial; }
+
+void VirtualCamera::trigger(std::optional<SpotInView> spot) {
+  std::lock_guard lock(mutex_);
+  if (!camera_) return;
+  ++triggers_;
+  if (options_.drop_ratio > 0 && std::uniform_real_distribution<double>(0, 1)(rng_) < options_.drop_ratio) {
+    ++dropped_;  // the trigger pulse was missed: no exposure, no frame
+    return;
+  }
+  pending_.push_back(spot);
+  arv_fake_camera_write_register(fake(), ARV_FAKE_CAMERA_REGISTER_TRIGGER_SOFTWARE, 1);
+}
+
+void VirtualCamera::set_drop_ratio(double ratio) {
+  std::lock_guard lock(mutex_);
+  options_.drop_ratio = ratio;
+}
+
+void VirtualCamera::vanish() {
+  std::lock_guard lock(mutex_);
+  g_clear_object(&camera_);
+}
+
+uint64_t VirtualCamera::triggers() const {
+  std::lock_guard lock(mutex_);
+  return triggers_;
+}
+uint64_t VirtualCamera::frames_rendered() const {
+  std::lock_guard lock(mutex_);
+  return rendered_;
+}
+uint64_t VirtualCamera::frames_dropped() const {
+  std::lock_guard lock(mutex_);
+  return dropped_;
+}
+
+void VirtualCamera::fill(ArvBuffer* buffer, void* user, uint32_t exposure_us, uint32_t, int pixel_format) {
+  auto* self = static_cast<VirtualCamera*>(user);
+  std::optional<SpotInView> spot;
+  uint64_t frame_number = 0;
+  {
+    std::lock_guard lock(self->mutex_);
+    if (!self->pending_.empty()) {
+      spot = self->pending_.front();
+      self->pending_.pop_front();
+    }
+    frame_number = ++self->rendered_;
+  }
+  guint32 x0 = 0, y0 = 0;
+  arv_fake_camera_read_register(self->fake(), ARV_FAKE_CAMERA_REGISTER_X_OFFSET, &x0);
+  arv_fake_camera_read_register(self->fake(), ARV_FAKE_CAMERA_REGISTER_Y_OFFSET, &y0);
+  const int width = arv_buffer_get_image_width(buffer), height = arv_buffer_get_image_height(buffer);
+  const bool sixteen = pixel_format == ARV_PIXEL_FORMAT_MONO_16;
+
+  vision::SpotScene scene;
+  scene.width = width;
+  scene.height = height;
+  scene.bits = sixteen ? 16 : 8;
+  scene.full_scale = sixteen ? 65535 : 255;
+  const double scale = sixteen ? 256.0 : 1.0;
+  scene.background = self->options_.background_dn * scale;
+  scene.read_noise = self->options_.read_noise_dn * scale;
+  scene.electrons_per_dn = self->options_.electrons_per_dn / scale;
+  scene.seed = self->options_.seed * 1000003u + frame_number;
+  if (spot) {
+    vision::RenderedSpot s;
+    s.u = spot->u - x0;
+    s.v = spot->v - y0;
+    s.size = self->options_.spot_sigma_px;
+    s.flux = self->options_.flux_dn_per_us * exposure_us * scale;
+    scene.spots.push_back(s);
+  }
+  const cv::Mat image = vision::render_spot_image(scene);
+  // The buffer reports no size while being filled; the fake camera sized it for this payload.
+  auto* data = static_cast<uint8_t*>(const_cast<void*>(arv_buffer_get_data(buffer, nullptr)));
+  const size_t row = static_cast<size_t>(width) * (sixteen ? 2 : 1);
+  for (int y = 0; y < height; ++y) std::memcpy(data + row * static_cast<size_t>(y), image.ptr(y), row);
+}
+
+}  // namespace goniocal::emulation
