@@ -1,10 +1,10 @@
-# goniocal_add_gtest(NAME AREA SOURCES... [LIBS ...] [TIMEOUT s] [LABELS ...])
+# goniocal_add_gtest(NAME AREA SOURCES... [LIBS ...] [TIMEOUT s] [LABELS ...] [RESOURCE_LOCK ...])
 # Each test case becomes a CTest test named AREA.Suite.Case, so `ctest -R AREA` runs one area.
 include(GoogleTest)
 set(GONIOCAL_TEST_AREAS protocol firmware qemu emulator solver spot camera chessboard e2e resume flash fault fuzz link cli acquisition)
 
 function(goniocal_add_gtest name area)
-  cmake_parse_arguments(ARG "" "TIMEOUT" "SOURCES;LIBS;LABELS" ${ARGN})
+  cmake_parse_arguments(ARG "" "TIMEOUT" "SOURCES;LIBS;LABELS;RESOURCE_LOCK" ${ARGN})
   if(NOT area IN_LIST GONIOCAL_TEST_AREAS)
     message(FATAL_ERROR "goniocal_add_gtest(${name}): unknown area '${area}'")
   endif()
@@ -16,8 +16,12 @@ function(goniocal_add_gtest name area)
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main GTest::gmock)
   target_compile_definitions(${name} PRIVATE
     GONIOCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}" GONIOCAL_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  set(extra_properties)
+  if(ARG_RESOURCE_LOCK)
+    set(extra_properties RESOURCE_LOCK "${ARG_RESOURCE_LOCK}")
+  endif()
   gtest_discover_tests(${name} TEST_PREFIX "${area}." DISCOVERY_MODE PRE_TEST
-    PROPERTIES TIMEOUT ${ARG_TIMEOUT} LABELS "${area};${ARG_LABELS}")
+    PROPERTIES TIMEOUT ${ARG_TIMEOUT} LABELS "${area};${ARG_LABELS}" ${extra_properties})
 endfunction()
 
 # goniocal_add_script_test(NAME AREA COMMAND...) for whole-program tests (CLI, emulator, QEMU).

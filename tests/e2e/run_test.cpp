@@ -1,0 +1,92 @@
+// The product's main job end to end: goniocal run against the emulated rig (real firmware core
+// on the simulated table, real protocol over a pty, real Aravis with the fake GigE camera in
+// hardware-trigger mode), solved and compared with the emulator's ground truth.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "acquisition/journal.h"
+#include "calib/result.h"
+#include "calib/rotary_solver.h"
+#include "calib/simulate.h"
+#include "emulated_rig.h"
+
+namespace goniocal {
+namespace {
+
+using namespace std::chrono_literals;
+using testing::run_command;
+using testing::TempDir;
+
+const std::vector<std::string> kGrid = {"--psi", "-10", "10", "2", "--phi", "-10", "10", "2"};  // 121 positions
+
+std::vector<std::string> with(std::vector<std::string> a, const std::vector<std::string>& b) {
+  a.insert(a.end(), b.begin(), b.end());
+  return a;
+}
+
+TEST(RunEndToEnd, AGridIsMeasuredSolvedAndMatchesTheGroundTruth) {
+  TempDir dir;
+  testing::EmulatedRigProcess rig(dir);
+  const std::string run_dir = (dir / "run").string();
+  auto r = run_command(with(rig.run_args(run_dir), kGrid), 600s);
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+
+  const calib::CalibrationResult ours = calib::read_result_json(dir / "run" / "RESULT.json");
+  const calib::CalibrationResult truth = calib::read_result_json(rig.truth);
+  EXPECT_EQ(ours.n_observations, 121u);
+  for (const char* name : {"ax", "ay", "u0", "v0", "k1", "p1", "p2"}) {
+    const size_t k = static_cast<size_t>(*model::intrinsic_index(name));
+    ASSERT_TRUE(std::isfinite(ours.std[k]) && ours.std[k] > 0) << name;
+    EXPECT_LT(std::abs(ours.intrinsics[k] - truth.intrinsics[k]), 3 * ours.std[k])
+        << name << ": " << ours.intrinsics[k] << " vs truth " << truth.intrinsics[k] << " sigma " << ours.std[k];
+  }
+
+  // The reported sigma is what a simulation of the same grid at the same centroid noise predicts.
+  calib::SimulationConfig sim;
+  sim.psi = {-10, 10, 2};
+  sim.phi = {-10, 10, 2};
+  sim.noise_px = std::sqrt((ours.rms_u_px * ours.rms_u_px + ours.rms_v_px * ours.rms_v_px) / 2);
+  const calib::Simulation simulated = calib::simulate(sim);
+  calib::ObservationSet set{"simulated", simulated.observations};
+  const calib::CalibrationResult predicted = calib::solve_rotary(set, sim.camera, calib::SolveOptions{});
+  const size_t ax = static_cast<size_t>(model::Intrinsic::ax);
+  EXPECT_GT(ours.std[ax] / predicted.std[ax], 0.5);
+  EXPECT_LT(ours.std[ax] / predicted.std[ax], 2.0);
+
+  // Latched, not commanded, angles were journaled: they differ by the settle window at most.
+  const acquisition::JournalContents journal = acquisition::read_journal(dir / "run" / "journal");
+  bool any_difference = false;
+  for (const auto& o : journal.observations) {
+    EXPECT_LT(std::abs(o.psi_deg - o.commanded_psi_deg), 0.01);
+    any_difference |= o.psi_deg != o.commanded_psi_deg;
+  }
+  EXPECT_TRUE(any_difference) << "every latched angle equals its command: commanded angles were journaled";
+  for (const char* file : {"RESULT-paper.json", "camera.yaml", "camera.cameramodel", "observations.csv",
+                           "report/report.md", "plan.json", "rig.json", "camera.json"}) {
+    EXPECT_TRUE(std::filesystem::exists(dir / "run" / file)) << file;
+  }
+}
+
+TEST(RunEndToEnd, ADryRunPrintsThePlanAndMovesNothing) {
+  auto r = run_command({GONIOCAL_CLI, "run", "--dry-run"}, 60s);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("639 positions (625 grid, 14 zero revisits)"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("estimated duration"), std::string::npos) << r.out;
+}
+
+TEST(RunEndToEnd, ARigFaultStopsTheRunWithInstructionsAndKeepsTheJournal) {
+  TempDir dir;
+  testing::EmulatedRigProcess rig(dir, {"--inject-at", "20", "estop on"});
+  auto r = run_command(with(rig.run_args((dir / "run").string()), kGrid), 600s);
+  EXPECT_EQ(r.exit_code, 7) << r.out << r.err;
+  EXPECT_NE(r.err.find("--resume"), std::string::npos) << r.err;
+  const acquisition::JournalContents journal = acquisition::read_journal(dir / "run" / "journal");
+  ASSERT_FALSE(journal.notes.empty());
+  EXPECT_EQ(journal.notes.back().kind, "fault");
+}
+
+}  // namespace
+}  // namespace goniocal
