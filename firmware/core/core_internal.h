@@ -46,6 +46,9 @@ void rig_motion_abort(rig_core* core);
 /* Start axis profile to `step_target` at the given rate; resets the per-move supervision. */
 void rig_motion_start_axis(rig_core* core, uint8_t axis, int32_t step_target, int32_t speed,
                            int32_t accel);
+/* Advances one axis' PROFILE -> SETTLING -> SETTLED (with corrections); true when it has just
+ * settled. */
+bool rig_motion_axis_settle(rig_core* core, uint8_t axis);
 /* Sample velocity and watch following error and stall while the axis moves. */
 void rig_motion_supervise(rig_core* core, uint8_t axis);
 /* Re-derive the step position from the encoder (after the motor may have been moved by hand). */

@@ -8,7 +8,8 @@
  *   BACKOFF   move back past the index by the overshoot plus a margin.
  *   APPROACH  creep forward at HOME_SPEED/8 and capture the count at the index edge: always
  *             met from the same side at the same low speed, so it is repeatable to one count.
- *   FINISH    brake; the captured count becomes zero; the step position is re-derived. */
+ *   FINISH    brake; the captured count becomes zero; the step position is re-derived.
+ *   CENTER    move to zero and settle there (like any move): HOMED follows. */
 #include "core_internal.h"
 
 static void jog(rig_core* core, uint8_t axis, int8_t direction, int64_t steps, int32_t speed) {
@@ -132,9 +133,16 @@ void rig_homing_poll(rig_core* core) {
       if (!a->profile.active) {
         a->encoder_zero = a->index_count;
         a->homed = 1;
-        a->home_phase = RIG_HOME_NONE;
-        a->phase = RIG_AXIS_IDLE;
         rig_motion_resync(core, axis);
+        a->target = 0;
+        a->corrections = 0;
+        a->home_phase = RIG_HOME_CENTER;
+        rig_motion_start_axis(core, axis, rig_steps_from_counts(cfg, 0), cfg->home_speed, cfg->accel);
+      }
+      break;
+    case RIG_HOME_CENTER:
+      if (rig_motion_axis_settle(core, axis)) {
+        a->home_phase = RIG_HOME_NONE;
         core->homing_mask = (uint8_t)(core->homing_mask & ~(1u << axis));
         rig_event event;
         rig_event_prepare(core, &event, RIG_EVENT_HOMED);

@@ -194,15 +194,33 @@ rig_result rig_core_stop(rig_core* core) {
   return RIG_OK;
 }
 
+/* Tracks whether the axis is at rest: the encoder's spread (max - min) has stayed within the
+ * settle window since rest_since. Ringing larger than the window restarts the interval. */
+static void track_rest(rig_core* core, rig_axis* a, int32_t encoder, int32_t window) {
+  if (a->rest_since == 0) {
+    a->rest_since = core->now;
+    a->rest_min = a->rest_max = encoder;
+    return;
+  }
+  if (encoder < a->rest_min) a->rest_min = encoder;
+  if (encoder > a->rest_max) a->rest_max = encoder;
+  if ((int64_t)a->rest_max - a->rest_min > window) {
+    a->rest_since = core->now;
+    a->rest_min = a->rest_max = encoder;
+  }
+}
+
 /* The SETTLING phase of one axis; returns true once it is settled. */
 static bool settle_axis(rig_core* core, uint8_t axis) {
   rig_axis* a = &core->axis[axis];
   const rig_config* cfg = &core->config;
-  const int32_t error = a->target - rig_axis_encoder(core, axis);
-  const bool in_window = abs64(error) <= cfg->axis[axis].settle_window;
+  const int32_t window = cfg->axis[axis].settle_window;
+  const int32_t encoder = rig_axis_encoder(core, axis);
+  const int32_t error = a->target - encoder;
+  const bool in_window = abs64(error) <= window;
   const bool still = abs64(a->velocity) <= cfg->settle_velocity;
   const uint64_t dwell = rig_ms_to_ticks(core, cfg->settle_dwell);
-  a->still_since = still ? (a->still_since ? a->still_since : core->now) : 0;
+  track_rest(core, a, encoder, window);
   a->in_window_since = in_window && still ? (a->in_window_since ? a->in_window_since : core->now)
                                           : 0;
   if (a->in_window_since && core->now - a->in_window_since >= dwell) {
@@ -214,41 +232,52 @@ static bool settle_axis(rig_core* core, uint8_t axis) {
     rig_safety_fault(core, RIG_FAULT_NOT_SETTLED, axis);
     return false;
   }
-  if (!in_window && a->still_since && core->now - a->still_since >= dwell) {
+  /* At rest outside the window: step by the error the encoder measures from the middle of the
+   * residual oscillation (gear error, backlash, lost microsteps), at a gentle speed so the
+   * correction itself hardly rings. */
+  const int64_t centre = ((int64_t)a->rest_min + a->rest_max) / 2;
+  const int64_t rest_error = (int64_t)a->target - centre;
+  if (core->now - a->rest_since >= dwell && abs64(rest_error) > window) {
     if (a->corrections >= cfg->correction_tries) {
       rig_safety_fault(core, RIG_FAULT_NOT_SETTLED, axis);
       return false;
     }
-    /* At rest outside the window: step by the error the encoder measures (gear error,
-     * backlash, lost microsteps), at a gentle speed so the correction itself hardly rings. */
     ++a->corrections;
-    const int32_t delta = rig_steps_from_counts(&cfg->axis[axis], error);
     const rig_axis_config* acfg = &cfg->axis[axis];
+    const int32_t delta = rig_steps_from_counts(acfg, rest_error);
     rig_motion_start_axis(core, axis, a->profile.position + delta, acfg->home_speed / 8,
                           acfg->accel);
   }
   return false;
 }
 
+bool rig_motion_axis_settle(rig_core* core, uint8_t axis) {
+  rig_axis* a = &core->axis[axis];
+  if (a->phase == RIG_AXIS_PROFILE && !a->profile.active) {
+    if (a->corrections == 0) a->profile_end = core->now;
+    a->phase = RIG_AXIS_SETTLING;
+    a->settle_deadline = core->now + rig_ms_to_ticks(core, core->config.settle_timeout);
+    a->in_window_since = 0;
+    a->rest_since = 0;
+  }
+  return a->phase == RIG_AXIS_SETTLING && settle_axis(core, axis);
+}
+
 void rig_motion_poll(rig_core* core) {
   if (!core->move_active) return;
+  for (uint8_t axis = 0; axis < RIG_AXIS_COUNT; ++axis) {
+    const rig_axis* a = &core->axis[axis];
+    if ((core->move_mask & (1u << axis)) &&
+        (a->phase == RIG_AXIS_PROFILE || a->phase == RIG_AXIS_SETTLING)) {
+      rig_motion_supervise(core, axis);
+      if (!core->move_active) return; /* a fault ended the move */
+    }
+  }
+  if (rig_motion_lag_pending(core)) return; /* a following error is being classified */
   bool all_settled = true;
   for (uint8_t axis = 0; axis < RIG_AXIS_COUNT; ++axis) {
-    rig_axis* a = &core->axis[axis];
     if (!(core->move_mask & (1u << axis))) continue;
-    if (a->phase == RIG_AXIS_PROFILE || a->phase == RIG_AXIS_SETTLING) {
-      rig_motion_supervise(core, axis);
-      /* a fault ended the move, or a following error is being classified */
-      if (!core->move_active || rig_motion_lag_pending(core)) return;
-    }
-    if (a->phase == RIG_AXIS_PROFILE && !a->profile.active) {
-      if (a->corrections == 0) a->profile_end = core->now;
-      a->phase = RIG_AXIS_SETTLING;
-      a->settle_deadline = core->now + rig_ms_to_ticks(core, core->config.settle_timeout);
-      a->in_window_since = 0;
-      a->still_since = 0;
-    }
-    if (a->phase == RIG_AXIS_SETTLING && settle_axis(core, axis)) {
+    if (rig_motion_axis_settle(core, axis)) {
       for (uint8_t next = (uint8_t)(axis + 1u); next < RIG_AXIS_COUNT; ++next) {
         rig_axis* n = &core->axis[next];
         if (n->queued) {
@@ -260,7 +289,7 @@ void rig_motion_poll(rig_core* core) {
       }
     }
     if (!core->move_active) return;
-    if (a->phase != RIG_AXIS_SETTLED) all_settled = false;
+    if (core->axis[axis].phase != RIG_AXIS_SETTLED) all_settled = false;
   }
   if (!all_settled) return;
   core->move_active = 0;

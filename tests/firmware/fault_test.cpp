@@ -84,7 +84,7 @@ TEST(Fault, StalledMotor) {
 TEST(Fault, EncoderDropoutLooksLikeAStall) {
   SimRig rig;
   ASSERT_TRUE(rig.home_both());
-  ASSERT_EQ(rig.move(0, kFar, false, 0x2), RIG_OK);
+  ASSERT_EQ(rig.move(kFar, kFar), RIG_OK);  // both axes move: the second one drops out
   rig.run_ms(300);
   rig.board.axis[1].encoder_dropout = true;
   expect_fault_and_stop(rig, RIG_FAULT_STALL, 0x2);

@@ -124,7 +124,8 @@ typedef enum rig_home_phase {
   RIG_HOME_STOPPING, /* decelerating after the first index */
   RIG_HOME_BACKOFF,  /* move back past the index */
   RIG_HOME_APPROACH, /* slow final approach in the home direction; capture the index */
-  RIG_HOME_FINISH    /* decelerate, then define zero */
+  RIG_HOME_FINISH,   /* decelerate, then define zero */
+  RIG_HOME_CENTER    /* move to zero and settle there */
 } rig_home_phase;
 
 typedef struct rig_profile { /* owned by the step tick once `active` is set */
@@ -158,7 +159,8 @@ typedef struct rig_axis {
   int32_t home_backoff;         /* steps moved back past the index */
   uint64_t profile_end;         /* tick the profile ended (settle time origin) */
   uint64_t in_window_since;     /* 0: not in the settle window */
-  uint64_t still_since;         /* 0: moving faster than SETTLE_VELOCITY */
+  uint64_t rest_since;          /* 0: not at rest; else the encoder's spread since then is */
+  int32_t rest_min, rest_max;   /* within SETTLE_WINDOW: the oscillation has died down */
   uint64_t settle_deadline;
   uint32_t settle_time_us;
   /* velocity estimate and stall window, sampled by poll */

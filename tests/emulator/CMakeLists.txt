@@ -1,0 +1,11 @@
+# Hardware-in-the-loop tests: the host (RigClient, the goniocal CLI) against goniocal-emulator
+# over real ptys; faults injected through the emulator's control socket.
+if(NOT TARGET goniocal_rig OR NOT TARGET goniocal-emulator)
+  return()
+endif()
+goniocal_add_gtest(emulator_hil_tests emulator
+  SOURCES hil_test.cpp
+  LIBS goniocal_rig nlohmann_json::nlohmann_json
+  TIMEOUT 120)
+target_compile_definitions(emulator_hil_tests PRIVATE GONIOCAL_EMULATOR="$<TARGET_FILE:goniocal-emulator>")
+add_dependencies(emulator_hil_tests goniocal-emulator)

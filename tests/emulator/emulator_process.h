@@ -1,0 +1,126 @@
+// Starts goniocal-emulator as a child process for hardware-in-the-loop tests: the host talks to
+// it over the real pty it prints; faults go in through its control socket. The child is ended
+// (SIGTERM, by its pid) when this object goes away.
+#pragma once
+
+#include <signal.h>
+#include <sys/socket.h>
+#include <sys/stat.h>
+#include <sys/un.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace goniocal::emulator_test {
+
+struct GroundTruthRow {
+  unsigned pulse = 0;
+  double from_index_counts[2] = {0, 0};
+  double from_index_deg[2] = {0, 0};
+};
+
+class EmulatorProcess {
+ public:
+  explicit EmulatorProcess(std::vector<std::string> extra_args = {}) {
+    const std::string dir = ::testing::TempDir() + "emu_" + std::to_string(::getpid()) + "_" +
+                            std::to_string(counter_++);
+    ::mkdir(dir.c_str(), 0700);
+    control_ = dir + "/control.sock";
+    ground_truth_ = dir + "/ground_truth.csv";
+    std::vector<std::string> args = {GONIOCAL_EMULATOR, "--speed", "max", "--control", control_,
+                                     "--ground-truth", ground_truth_};
+    args.insert(args.end(), extra_args.begin(), extra_args.end());
+    int out[2];
+    if (::pipe(out) != 0) throw std::runtime_error("pipe failed");
+    pid_ = ::fork();
+    if (pid_ == 0) {
+      ::dup2(out[1], 1);
+      ::close(out[0]);
+      std::vector<char*> argv;
+      for (std::string& a : args) argv.push_back(a.data());
+      argv.push_back(nullptr);
+      ::execv(argv[0], argv.data());
+      std::_Exit(127);
+    }
+    ::close(out[1]);
+    FILE* stream = ::fdopen(out[0], "r");
+    char line[512];
+    while (std::fgets(line, sizeof line, stream) != nullptr) {
+      std::string text(line);
+      if (!text.empty() && text.back() == '\n') text.pop_back();
+      if (text.rfind("pty ", 0) == 0) pty_ = text.substr(4);
+      if (text == "ready") break;
+    }
+    stdout_ = stream;
+    if (pty_.empty()) throw std::runtime_error("the emulator printed no pty line");
+  }
+  ~EmulatorProcess() {
+    if (pid_ > 0) {
+      ::kill(pid_, SIGTERM);
+      int status = 0;
+      ::waitpid(pid_, &status, 0);
+    }
+    if (stdout_ != nullptr) std::fclose(stdout_);
+  }
+  EmulatorProcess(const EmulatorProcess&) = delete;
+  EmulatorProcess& operator=(const EmulatorProcess&) = delete;
+
+  const std::string& pty() const { return pty_; }
+
+  // One control-socket command; returns the emulator's answer line ("ok ..." / "error ...").
+  std::string control(const std::string& command) const {
+    int fd = ::socket(AF_UNIX, SOCK_STREAM, 0);
+    sockaddr_un addr{};
+    addr.sun_family = AF_UNIX;
+    std::strncpy(addr.sun_path, control_.c_str(), sizeof addr.sun_path - 1);
+    if (::connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0) {
+      ::close(fd);
+      throw std::runtime_error("cannot connect to " + control_);
+    }
+    const std::string line = command + "\n";
+    (void)::send(fd, line.data(), line.size(), MSG_NOSIGNAL);
+    std::string reply;
+    char c;
+    while (::recv(fd, &c, 1, 0) == 1 && c != '\n') reply += c;
+    ::close(fd);
+    return reply;
+  }
+
+  std::vector<GroundTruthRow> ground_truth() const {
+    std::ifstream in(ground_truth_);
+    std::vector<GroundTruthRow> rows;
+    std::string line;
+    std::getline(in, line);  // header
+    while (std::getline(in, line)) {
+      std::vector<std::string> cells;
+      std::stringstream ss(line);
+      for (std::string cell; std::getline(ss, cell, ',');) cells.push_back(cell);
+      if (cells.size() < 10) throw std::runtime_error("short ground-truth row: " + line);
+      GroundTruthRow row;
+      row.pulse = static_cast<unsigned>(std::stoul(cells[0]));
+      row.from_index_deg[0] = std::stod(cells[4]);
+      row.from_index_deg[1] = std::stod(cells[5]);
+      row.from_index_counts[0] = std::stod(cells[6]);
+      row.from_index_counts[1] = std::stod(cells[7]);
+      rows.push_back(row);
+    }
+    return rows;
+  }
+
+ private:
+  static inline int counter_ = 0;
+  pid_t pid_ = -1;
+  FILE* stdout_ = nullptr;
+  std::string pty_, control_, ground_truth_;
+};
+
+}  // namespace goniocal::emulator_test
