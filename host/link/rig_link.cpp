@@ -5,8 +5,8 @@
 //   identifying --other protocol major or another MCU--> incompatible (final)
 #include "link/rig_link.h"
 
+#include <algorithm>
 #include <atomic>
-#include <cmath>
 #include <condition_variable>
 #include <cstring>
 #include <deque>
@@ -396,6 +396,11 @@ std::unique_ptr<RigLink> RigLink::open(const std::string& port, const LinkOption
 
 const std::string& RigLink::port() const { return state_->port; }
 
+void RigLink::remember_identity(const gp_identify_reply& id) {
+  std::lock_guard lock(state_->mutex);
+  state_->identity = id;
+}
+
 gp_identify_reply RigLink::identity() const {
   std::lock_guard lock(state_->mutex);
   return state_->identity.value_or(gp_identify_reply{});
@@ -447,71 +452,6 @@ Reply RigLink::request(uint8_t type, std::span<const uint8_t> payload) {
   }
 }
 
-namespace {
-
-template <typename Body>
-Body typed(RigLink& rig, uint8_t type, const gp_layout* request_layout, const void* request,
-           const gp_layout* reply_layout) {
-  uint8_t payload[GP_MAX_PAYLOAD];
-  size_t len = request_layout != nullptr ? gp_encode(request_layout, request, payload, sizeof payload) : 0;
-  Reply reply = rig.request(type, {payload, len});
-  const std::string name = gp_message_name(type);
-  if (reply.status != GP_STATUS_OK) {
-    std::string field;
-    if (reply.bad_field != 0 && request_layout != nullptr && reply.bad_field <= request_layout->field_count) {
-      field = " (field '" + std::string(request_layout->fields[reply.bad_field - 1].name) + "')";
-    }
-    throw CommandRefused(type, reply.status, reply.bad_field,
-                         "the rig at " + rig.port() + " refused " + name + ": " + gp_status_name(reply.status) + field);
-  }
-  Body body{};
-  if (reply_layout != nullptr &&
-      gp_decode(reply_layout, reply.body.data(), reply.body.size(), &body) != GP_STATUS_OK) {
-    throw Error(ErrorKind::communication, "the rig at " + rig.port() + " sent a short reply to " + name);
-  }
-  return body;
-}
-
-struct Empty {};
-
-}  // namespace
-
-gp_identify_reply RigLink::identify() {
-  auto id = typed<gp_identify_reply>(*this, GP_MSG_IDENTIFY, nullptr, nullptr, &gp_identify_reply_layout);
-  std::lock_guard lock(state_->mutex);
-  state_->identity = id;
-  return id;
-}
-gp_status_reply RigLink::get_status() {
-  return typed<gp_status_reply>(*this, GP_MSG_GET_STATUS, nullptr, nullptr, &gp_status_reply_layout);
-}
-int32_t RigLink::config_get(uint16_t param) {
-  gp_config_get_request r{param};
-  return typed<gp_config_reply>(*this, GP_MSG_CONFIG_GET, &gp_config_get_request_layout, &r, &gp_config_reply_layout).value;
-}
-int32_t RigLink::config_set(uint16_t param, int32_t value) {
-  gp_config_set_request r{param, value};
-  return typed<gp_config_reply>(*this, GP_MSG_CONFIG_SET, &gp_config_set_request_layout, &r, &gp_config_reply_layout).value;
-}
-void RigLink::home(uint8_t axis_mask) {
-  gp_home_request r{axis_mask};
-  typed<Empty>(*this, GP_MSG_HOME, &gp_home_request_layout, &r, nullptr);
-}
-void RigLink::move(const gp_move_request& move) {
-  typed<Empty>(*this, GP_MSG_MOVE, &gp_move_request_layout, &move, nullptr);
-}
-void RigLink::stop() { typed<Empty>(*this, GP_MSG_STOP, nullptr, nullptr, nullptr); }
-void RigLink::trigger() { typed<Empty>(*this, GP_MSG_TRIGGER, nullptr, nullptr, nullptr); }
-void RigLink::clear_fault() { typed<Empty>(*this, GP_MSG_CLEAR_FAULT, nullptr, nullptr, nullptr); }
-uint32_t RigLink::heartbeat(uint32_t token) {
-  gp_heartbeat r{token};
-  return typed<gp_heartbeat>(*this, GP_MSG_HEARTBEAT, &gp_heartbeat_layout, &r, &gp_heartbeat_layout).token;
-}
-void RigLink::enter_bootloader() {
-  gp_enter_bootloader_request r{GP_BOOTLOADER_MAGIC};
-  typed<Empty>(*this, GP_MSG_ENTER_BOOTLOADER, &gp_enter_bootloader_request_layout, &r, nullptr);
-}
-
 int RigLink::subscribe(std::function<void(const Event&)> handler) {
   std::lock_guard lock(state_->subscribers_mutex);
   int id = state_->next_subscriber++;
@@ -554,20 +494,6 @@ LinkHealth RigLink::health() const {
   h.reconnects = state_->reconnects;
   h.connected = state_->connection == Connection::ready;
   return h;
-}
-
-double counts_to_degrees(int32_t counts, uint32_t counts_per_rev) {
-  return counts_per_rev == 0 ? 0.0 : static_cast<double>(counts) * 360.0 / static_cast<double>(counts_per_rev);
-}
-
-int32_t degrees_to_counts(double degrees, uint32_t counts_per_rev) {
-  return static_cast<int32_t>(std::llround(degrees * static_cast<double>(counts_per_rev) / 360.0));
-}
-
-std::string text_field(const char* field, size_t size) {
-  size_t n = 0;
-  while (n < size && field[n] != '\0') ++n;
-  return std::string(field, n);
 }
 
 }  // namespace goniocal::link

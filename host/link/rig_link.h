@@ -116,6 +116,7 @@ class RigLink {
 
  private:
   explicit RigLink(std::unique_ptr<State> state);
+  void remember_identity(const gp_identify_reply& id);
   std::unique_ptr<State> state_;
 };
 
