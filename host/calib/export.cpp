@@ -43,24 +43,15 @@ struct FieldSample {
   double x, y, u, v;  // normalized undistorted ray and the goniocal model's pixel
 };
 
-// A 41x41 grid over the calibrated field: the bounding box of the observations when the result
-// carries them, else the whole image.
+// A 41x41 grid over the calibrated field.
 std::vector<FieldSample> field_samples(const CalibrationResult& r) {
-  double umin = 0, umax = r.camera.width - 1.0, vmin = 0, vmax = r.camera.height - 1.0;
-  if (!r.residuals.empty()) {
-    umin = vmin = 1e300;
-    umax = vmax = -1e300;
-    for (const auto& o : r.residuals) {
-      umin = std::min(umin, o.u), umax = std::max(umax, o.u);
-      vmin = std::min(vmin, o.v), vmax = std::max(vmax, o.v);
-    }
-  }
+  const PixelBox field = calibrated_field(r);
   std::vector<FieldSample> samples;
   const int n = 41;
   for (int i = 0; i < n; ++i) {
     for (int j = 0; j < n; ++j) {
-      const double u = umin + (umax - umin) * i / (n - 1.0);
-      const double v = vmin + (vmax - vmin) * j / (n - 1.0);
+      const double u = field.u_min + (field.u_max - field.u_min) * i / (n - 1.0);
+      const double v = field.v_min + (field.v_max - field.v_min) * j / (n - 1.0);
       Eigen::Vector3d ray;
       if (!model::unproject(r.intrinsics, u, v, &ray)) continue;
       samples.push_back({ray.x() / ray.z(), ray.y() / ray.z(), u, v});

@@ -1,6 +1,7 @@
 // RESULT.json: writing and reading a CalibrationResult. NaN and absent values become null.
 #include "calib/result.h"
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -57,6 +58,17 @@ model::Intrinsics intrinsics_from(const json& object, const std::string& where, 
 }
 
 }  // namespace
+
+PixelBox calibrated_field(const CalibrationResult& r) {
+  PixelBox box{0, r.camera.width - 1.0, 0, r.camera.height - 1.0};
+  if (r.residuals.empty()) return box;
+  box = {1e300, -1e300, 1e300, -1e300};
+  for (const auto& o : r.residuals) {
+    box.u_min = std::min(box.u_min, o.u), box.u_max = std::max(box.u_max, o.u);
+    box.v_min = std::min(box.v_min, o.v), box.v_max = std::max(box.v_max, o.v);
+  }
+  return box;
+}
 
 std::string result_to_json(const CalibrationResult& r) {
   json j;

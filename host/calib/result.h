@@ -108,6 +108,13 @@ struct CalibrationResult {
   std::string source;
 };
 
+// The part of the image the calibration saw: the observations' bounding box, or the whole
+// image when the result carries no residuals. Exports and comparisons sample it.
+struct PixelBox {
+  double u_min = 0, u_max = 0, v_min = 0, v_max = 0;
+};
+PixelBox calibrated_field(const CalibrationResult& result);
+
 std::string result_to_json(const CalibrationResult& result);
 // `where` names the text's origin in error messages; throws Error(bad_input) naming the key.
 CalibrationResult result_from_json(std::string_view text, const std::string& where);

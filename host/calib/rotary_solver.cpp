@@ -38,17 +38,23 @@ Eigen::Matrix<T, 3, 1> point_in_camera(const T* quaternion_xyzw, const T* direct
   return p;
 }
 
+// residual = weight * (predicted - observed); false (Ceres retries a smaller step) behind the camera.
+template <typename T>
+bool weighted_pixel_residual(const T* intr, const Eigen::Matrix<T, 3, 1>& p, double u, double v, double weight,
+                             T* residual) {
+  T uv[2];
+  if (!model::project(intr, p.data(), uv)) return false;
+  residual[0] = T(weight) * (uv[0] - T(u));
+  residual[1] = T(weight) * (uv[1] - T(v));
+  return true;
+}
+
 // Published model: intrinsics, R_RC, unit p_R0; residual = weight * (predicted - observed).
 struct PaperObservationError {
   double psi, phi, u, v, weight;
   template <typename T>
   bool operator()(const T* intr, const T* q, const T* dir, T* residual) const {
-    const Eigen::Matrix<T, 3, 1> p = point_in_camera<T>(q, dir, T(1), nullptr, psi, phi);
-    T uv[2];
-    if (!model::project(intr, p.data(), uv)) return false;
-    residual[0] = T(weight) * (uv[0] - T(u));
-    residual[1] = T(weight) * (uv[1] - T(v));
-    return true;
+    return weighted_pixel_residual(intr, point_in_camera<T>(q, dir, T(1), nullptr, psi, phi), u, v, weight, residual);
   }
 };
 
@@ -57,12 +63,7 @@ struct FullObservationError {
   double psi, phi, u, v, weight;
   template <typename T>
   bool operator()(const T* intr, const T* q, const T* dir, const T* distance, const T* t_rc, T* residual) const {
-    const Eigen::Matrix<T, 3, 1> p = point_in_camera<T>(q, dir, distance[0], t_rc, psi, phi);
-    T uv[2];
-    if (!model::project(intr, p.data(), uv)) return false;
-    residual[0] = T(weight) * (uv[0] - T(u));
-    residual[1] = T(weight) * (uv[1] - T(v));
-    return true;
+    return weighted_pixel_residual(intr, point_in_camera<T>(q, dir, distance[0], t_rc, psi, phi), u, v, weight, residual);
   }
 };
 

@@ -98,18 +98,14 @@ std::vector<PointFit> per_point_paper_fits(const ObservationSet& set, const Came
 }
 
 ProjectionComparison compare_by_projection(const CalibrationResult& a, const CalibrationResult& b) {
-  double umin = 0, umax = a.camera.width - 1.0, vmin = 0, vmax = a.camera.height - 1.0;
-  if (!a.residuals.empty()) {
-    umin = vmin = 1e300, umax = vmax = -1e300;
-    for (const auto& o : a.residuals)
-      umin = std::min(umin, o.u), umax = std::max(umax, o.u), vmin = std::min(vmin, o.v), vmax = std::max(vmax, o.v);
-  }
+  const PixelBox field = calibrated_field(a);
   std::vector<Eigen::Vector2d> pixels;
   std::vector<Eigen::Vector3d> rays_a, rays_b;
   const int n = 41;
   for (int i = 0; i < n; ++i)
     for (int j = 0; j < n; ++j) {
-      const Eigen::Vector2d p(umin + (umax - umin) * i / (n - 1.0), vmin + (vmax - vmin) * j / (n - 1.0));
+      const Eigen::Vector2d p(field.u_min + (field.u_max - field.u_min) * i / (n - 1.0),
+                              field.v_min + (field.v_max - field.v_min) * j / (n - 1.0));
       Eigen::Vector3d ra, rb;
       if (!model::unproject(a.intrinsics, p.x(), p.y(), &ra) || !model::unproject(b.intrinsics, p.x(), p.y(), &rb)) continue;
       pixels.push_back(p), rays_a.push_back(ra), rays_b.push_back(rb);
