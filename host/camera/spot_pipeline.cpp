@@ -5,7 +5,8 @@
 
 namespace goniocal::camera {
 
-SpotPipeline::SpotPipeline(Camera& camera, PipelineOptions options) : camera_(camera), options_(std::move(options)) {
+SpotPipeline::SpotPipeline(Camera& camera, PipelineOptions options)
+    : camera_(camera), options_(std::move(options)), tracker_(options_.spot) {
   grabber_ = std::thread([this] { grab_loop(); });
   for (int i = 0; i < std::max(1, options_.workers); ++i) workers_.emplace_back([this] { work_loop(); });
 }
@@ -57,7 +58,7 @@ void SpotPipeline::grab_loop() {
 void SpotPipeline::work_loop() {
   for (;;) {
     Job job;
-    vision::SpotOptions spot = options_.spot;
+    vision::SpotOptions spot;
     bool bad_frame = false;
     {
       std::unique_lock lock(mutex_);
@@ -65,7 +66,7 @@ void SpotPipeline::work_loop() {
       if (jobs_.empty()) return;
       job = std::move(jobs_.front());
       jobs_.pop_front();
-      if (options_.track_roi) spot.predicted = last_position_;
+      spot = options_.track_roi ? tracker_.next_options() : options_.spot;
       const std::pair<cv::Size, int> shape{job.frame.image.size(), job.frame.image.depth()};
       if (!stream_shape_) stream_shape_ = std::pair{options_.expected_size.value_or(shape.first), shape.second};
       bad_frame = shape != *stream_shape_;
@@ -83,7 +84,7 @@ void SpotPipeline::work_loop() {
     }
     std::lock_guard lock(mutex_);
     stats_.bad_frames += bad_frame;
-    if (m.spot.has_centre()) last_position_ = cv::Point2d(m.spot.u, m.spot.v);
+    if (!bad_frame) tracker_.update(m.spot);
     results_.emplace(job.sequence, std::move(m));
     ++stats_.measured;
     result_ready_.notify_all();
@@ -110,7 +111,7 @@ std::optional<SpotMeasurement> SpotPipeline::next(std::chrono::milliseconds time
 
 void SpotPipeline::expect_motion(double du, double dv) {
   std::lock_guard lock(mutex_);
-  if (last_position_) *last_position_ += cv::Point2d(du, dv);
+  tracker_.expect_motion(du, dv);
 }
 
 PipelineStats SpotPipeline::stats() const {

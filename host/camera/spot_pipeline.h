@@ -78,7 +78,7 @@ class SpotPipeline {
   std::deque<Job> jobs_;
   std::map<std::uint64_t, SpotMeasurement> results_;  // by sequence, waiting for their turn
   std::uint64_t next_sequence_ = 0, next_out_ = 0;
-  std::optional<cv::Point2d> last_position_;
+  vision::SpotTracker tracker_;  // guarded by mutex_
   std::optional<std::pair<cv::Size, int>> stream_shape_;  // size and depth every frame must have
   std::exception_ptr grab_error_;
   bool stopping_ = false, grab_done_ = false;

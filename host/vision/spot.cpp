@@ -167,12 +167,20 @@ void SpotTracker::expect_motion(double du, double dv) {
   if (last_) *last_ += cv::Point2d(du, dv);
 }
 
-SpotResult SpotTracker::measure(const cv::Mat& image) {
+SpotOptions SpotTracker::next_options() const {
   SpotOptions options = options_;
   options.predicted = last_;
-  SpotResult result = find_spot(image, options);
+  return options;
+}
+
+void SpotTracker::update(const SpotResult& result) {
   if (result.has_centre()) last_ = cv::Point2d(result.u, result.v);
   else if (result.flags & spot_none) last_.reset();
+}
+
+SpotResult SpotTracker::measure(const cv::Mat& image) {
+  SpotResult result = find_spot(image, next_options());
+  update(result);
   return result;
 }
 

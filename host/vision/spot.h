@@ -71,14 +71,18 @@ struct SpotResult {
 SpotResult find_spot(const cv::Mat& image, const SpotOptions& options = {});
 
 // Tracks the spot over a sequence: searches the ROI around the last (or an externally
-// predicted) position and falls back to the whole frame when the spot is not found there.
+// predicted) position; find_spot itself falls back to the whole frame when the spot is not found
+// there. Not thread-safe; the frame pipeline calls next_options()/update() under its own lock and
+// measures outside it.
 class SpotTracker {
  public:
   explicit SpotTracker(SpotOptions options = {}) : options_(std::move(options)) {}
   // Shift the next prediction by the expected image motion (from the table's move), pixels.
   void expect_motion(double du, double dv);
   void forget() { last_.reset(); }
-  SpotResult measure(const cv::Mat& image);
+  SpotOptions next_options() const;        // the options with the ROI prediction filled in
+  void update(const SpotResult& result);   // a centre moves the ROI; a frame without spot clears it
+  SpotResult measure(const cv::Mat& image);  // find_spot(image, next_options()) then update()
   const std::optional<cv::Point2d>& last() const { return last_; }
 
  private:

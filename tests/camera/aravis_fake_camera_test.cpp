@@ -217,3 +217,31 @@ TEST(AravisFakeCamera, ExposureControlSettlesThroughTheCamera) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST(AravisFakeCameraProcess, KilledCameraProgramGivesADeviceError) {
+  goniocal::testing::FakeGigECameraProcess fake("GCK");
+  auto camera = open_camera(fake.serial());
+  camera->configure(software_triggered());
+  camera->start();
+  std::optional<Frame> frame;
+  for (int attempt = 0; attempt < 3 && !frame; ++attempt) {
+    camera->software_trigger();
+    frame = camera->next_frame(std::chrono::milliseconds(1000));
+  }
+  ASSERT_TRUE(frame) << "the stand-alone fake camera sent no frame";
+  fake.kill_now();
+  try {
+    for (int i = 0; i < 10; ++i) {
+      camera->software_trigger();
+      camera->next_frame(std::chrono::milliseconds(300));
+    }
+    FAIL() << "no error from a killed camera";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.kind(), ErrorKind::device);
+    EXPECT_NE(std::string(e.what()).find("vanished mid-stream"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace

@@ -18,12 +18,38 @@
 #include <stdexcept>
 #include <string>
 #include <thread>
+#include <csignal>
+#include <sys/wait.h>
 #include <unistd.h>
 #include <vector>
 
 #include "camera/aravis_camera.h"
 
 namespace goniocal::testing {
+
+// Non-loopback IPv4 addresses of this host first, then 127.0.0.1.
+inline std::vector<std::string> local_addresses() {
+  std::vector<std::string> addresses;
+  ifaddrs* list = nullptr;
+  if (getifaddrs(&list) == 0) {
+    for (ifaddrs* i = list; i; i = i->ifa_next) {
+      if (!i->ifa_addr || i->ifa_addr->sa_family != AF_INET) continue;
+      char text[INET_ADDRSTRLEN];
+      inet_ntop(AF_INET, &reinterpret_cast<sockaddr_in*>(i->ifa_addr)->sin_addr, text, sizeof text);
+      if (std::string(text).rfind("127.", 0) != 0) addresses.emplace_back(text);
+    }
+    freeifaddrs(list);
+  }
+  addresses.emplace_back("127.0.0.1");
+  return addresses;
+}
+
+// True when discovery finds no GigE camera other than `serial` answering from `address`.
+inline bool no_other_camera_on(const std::string& address, const std::string& serial) {
+  for (const auto& c : camera::list_aravis_cameras())
+    if (c.address == address && c.serial != serial) return false;
+  return true;
+}
 
 class FakeGigECamera {
  public:
@@ -36,9 +62,9 @@ class FakeGigECamera {
       : serial_(serial_prefix + std::to_string(getpid() % 100000)) {
     const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
     while (!camera_) {
-      for (const std::string& address : candidate_addresses()) {
+      for (const std::string& address : local_addresses()) {
         camera_ = arv_gv_fake_camera_new_full(address.c_str(), serial_.c_str(), nullptr);
-        if (camera_ && arv_gv_fake_camera_is_running(camera_) && alone_on(address)) {
+        if (camera_ && arv_gv_fake_camera_is_running(camera_) && no_other_camera_on(address, serial_)) {
           address_ = address;
           break;
         }
@@ -71,29 +97,6 @@ class FakeGigECamera {
   void vanish() { g_clear_object(&camera_); }
 
  private:
-  // Non-loopback IPv4 addresses of this host first, then 127.0.0.1.
-  static std::vector<std::string> candidate_addresses() {
-    std::vector<std::string> addresses;
-    ifaddrs* list = nullptr;
-    if (getifaddrs(&list) == 0) {
-      for (ifaddrs* i = list; i; i = i->ifa_next) {
-        if (!i->ifa_addr || i->ifa_addr->sa_family != AF_INET) continue;
-        char text[INET_ADDRSTRLEN];
-        inet_ntop(AF_INET, &reinterpret_cast<sockaddr_in*>(i->ifa_addr)->sin_addr, text, sizeof text);
-        if (std::string(text).rfind("127.", 0) != 0) addresses.emplace_back(text);
-      }
-      freeifaddrs(list);
-    }
-    addresses.emplace_back("127.0.0.1");
-    return addresses;
-  }
-
-  bool alone_on(const std::string& address) {
-    for (const auto& c : camera::list_aravis_cameras())
-      if (c.address == address && c.serial != serial_) return false;
-    return true;
-  }
-
   static void fill(ArvBuffer* buffer, void* self, guint32 exposure_us, guint32, ArvPixelFormat format) {
     // The buffer reports no size while it is being filled; the fake camera has checked that it
     // holds the payload, width x height pixels of the current format.
@@ -107,6 +110,58 @@ class FakeGigECamera {
   std::string address_;
   ArvGvFakeCamera* camera_ = nullptr;
   Painter painter_;
+};
+
+// The stand-alone `arv-fake-gv-camera-0.8` program as a child process: killing it is a camera
+// that vanishes for real. The destructor always kills and reaps it.
+class FakeGigECameraProcess {
+ public:
+  explicit FakeGigECameraProcess(const std::string& serial_prefix)
+      : serial_(serial_prefix + std::to_string(getpid() % 100000)) {
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+    while (std::chrono::steady_clock::now() < deadline) {
+      for (const std::string& address : local_addresses()) {
+        if (!no_other_camera_on(address, serial_)) continue;
+        pid_ = fork();
+        if (pid_ == 0) {
+          execlp("arv-fake-gv-camera-0.8", "arv-fake-gv-camera-0.8", "-i", address.c_str(), "-s", serial_.c_str(),
+                 static_cast<char*>(nullptr));
+          _exit(127);
+        }
+        for (int i = 0; i < 40 && !listed(address); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+        if (listed(address) && no_other_camera_on(address, serial_)) {
+          address_ = address;
+          return;
+        }
+        kill_now();
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(500));
+    }
+    throw std::runtime_error("arv-fake-gv-camera-0.8 found no free local address for 120 s");
+  }
+  ~FakeGigECameraProcess() { kill_now(); }
+  FakeGigECameraProcess(const FakeGigECameraProcess&) = delete;
+  FakeGigECameraProcess& operator=(const FakeGigECameraProcess&) = delete;
+
+  const std::string& serial() const { return serial_; }
+  const std::string& address() const { return address_; }
+
+  void kill_now() {
+    if (pid_ <= 0) return;
+    ::kill(pid_, SIGKILL);
+    waitpid(pid_, nullptr, 0);
+    pid_ = -1;
+  }
+
+ private:
+  bool listed(const std::string& address) const {
+    for (const auto& c : camera::list_aravis_cameras())
+      if (c.serial == serial_ && c.address == address) return true;
+    return false;
+  }
+
+  std::string serial_, address_;
+  pid_t pid_ = -1;
 };
 
 }  // namespace goniocal::testing
