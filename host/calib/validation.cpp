@@ -55,10 +55,13 @@ CrossValidation cross_validate(const ObservationSet& set, const CameraSpec& came
     const CalibrationResult rest = solve_rotary(others[k], camera, fast);
     double sum_px = 0, sum_angle = 0;
     size_t n = 0;
+    // With --robust the held-out positions get the same k-sigma test the fit applied to its own.
+    const double rest_sigma = per_coordinate_rms(rest);
     for (const auto& o : groups[k].observations) {
       double uv[2];
       if (!predict_observation(rest, o, uv)) continue;
       const double du = uv[0] - o.u, dv = uv[1] - o.v;
+      if (options.robust && std::hypot(du, dv) > options.reject_k_sigma * rest_sigma) continue;
       sum_px += du * du + dv * dv;
       sum_angle += std::pow(du / rest.intrinsics[model::ax], 2) + std::pow(dv / rest.intrinsics[model::ay], 2);
       ++n;

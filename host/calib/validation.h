@@ -10,7 +10,8 @@ namespace goniocal::calib {
 // The method's four interleaved subsets (alternate table positions in psi and in phi: for the
 // 25x25 grid 169/156/156/144 observations), each fitted alone (the per-group table, mean and
 // standard deviation, like the published Table 1), and each predicted by a fit on the other three
-// (held-out residual in px and arcsec, per coordinate). Interleaved subsets share every geometric
+// (held-out residual in px and arcsec, per coordinate; with options.robust the held-out positions
+// beyond k sigma are left out as the fit leaves out its own). Interleaved subsets share every geometric
 // bias of the grid, so they measure noise, not accuracy.
 CrossValidation cross_validate(const ObservationSet& set, const CameraSpec& camera, const SolveOptions& options);
 

@@ -6,6 +6,7 @@
 #include <opencv2/imgproc.hpp>
 #include <set>
 #include <sstream>
+#include <tuple>
 
 #include "io/atomic_file.h"
 #include "io/error.h"
@@ -191,9 +192,10 @@ std::string summary_markdown(const CalibrationResult& r, const std::vector<std::
       md << " | " << format_number(g.rms_px, 3) << " | " << format_number(g.heldout_rms_px, 3) << " | "
          << format_number(g.heldout_rms_arcsec, 3) << " |\n";
     }
-    for (const auto& [label, values] : {std::pair{"mean", r.cross_validation->mean}, std::pair{"std", r.cross_validation->std_dev}}) {
+    for (const auto& [label, values, digits] : {std::tuple{"mean", r.cross_validation->mean, 7}, std::tuple{"std", r.cross_validation->std_dev, 3}}) {
       md << "| " << label << " | ";
-      for (int p : {model::ax, model::ay, model::u0, model::v0, model::k1}) md << " | " << format_number(values[static_cast<size_t>(p)], 4);
+      for (int p : {model::ax, model::ay, model::u0, model::v0, model::k1})
+        md << " | " << format_number(values[static_cast<size_t>(p)], digits);
       md << " | | | |\n";
     }
     md << "\n";
