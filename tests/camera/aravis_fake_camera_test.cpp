@@ -29,6 +29,31 @@ CameraConfig software_triggered(PixelFormat format = PixelFormat::mono8) {
   return config;
 }
 
+// One software-triggered frame. A trigger sent in the first instants after AcquisitionStart is
+// occasionally lost on loopback: retrying is what the acquisition does too.
+std::optional<Frame> triggered_frame(Camera& camera) {
+  std::optional<Frame> frame;
+  for (int attempt = 0; attempt < 3 && !frame; ++attempt) {
+    camera.software_trigger();
+    frame = camera.next_frame(std::chrono::milliseconds(1000));
+  }
+  return frame;
+}
+
+// Triggering a camera that is gone must end in Error(device) saying so, within a few tries.
+void expect_vanished(Camera& camera) {
+  try {
+    for (int i = 0; i < 10; ++i) {
+      camera.software_trigger();
+      camera.next_frame(std::chrono::milliseconds(300));
+    }
+    FAIL() << "no error from a camera that is gone";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.kind(), ErrorKind::device);
+    EXPECT_NE(std::string(e.what()).find("vanished mid-stream"), std::string::npos) << e.what();
+  }
+}
+
 TEST(AravisFakeCamera, DiscoveryListsItAndItOpensBySerialAndAddress) {
   FakeGigECamera fake("GCD");
   bool listed = false;
@@ -90,13 +115,7 @@ TEST(AravisFakeCamera, Mono16FramesCarrySixteenBits) {
   auto camera = open_camera(fake.serial());
   camera->configure(software_triggered(PixelFormat::mono16));
   camera->start();
-  // A trigger sent in the first instants after AcquisitionStart is occasionally lost on
-  // loopback: retrying is what the acquisition does too.
-  std::optional<Frame> frame;
-  for (int attempt = 0; attempt < 3 && !frame; ++attempt) {
-    camera->software_trigger();
-    frame = camera->next_frame(std::chrono::milliseconds(1000));
-  }
+  const std::optional<Frame> frame = triggered_frame(*camera);
   ASSERT_TRUE(frame);
   EXPECT_EQ(frame->image.type(), CV_16U);
   EXPECT_EQ(frame->bits, 16);
@@ -144,19 +163,9 @@ TEST(AravisFakeCamera, ACameraThatVanishesGivesADeviceError) {
   auto camera = open_camera(fake->serial());
   camera->configure(software_triggered());
   camera->start();
-  camera->software_trigger();
-  ASSERT_TRUE(camera->next_frame(frame_timeout));
+  ASSERT_TRUE(triggered_frame(*camera));
   fake->vanish();
-  try {
-    for (int i = 0; i < 10; ++i) {
-      camera->software_trigger();
-      camera->next_frame(std::chrono::milliseconds(300));
-    }
-    FAIL() << "no error from a vanished camera";
-  } catch (const Error& e) {
-    EXPECT_EQ(e.kind(), ErrorKind::device);
-    EXPECT_NE(std::string(e.what()).find("vanish"), std::string::npos);
-  }
+  expect_vanished(*camera);
 }
 
 TEST(AravisFakeCamera, RenderedSpotThroughGigEIsMeasuredByThePipeline) {
@@ -225,23 +234,9 @@ TEST(AravisFakeCameraProcess, KilledCameraProgramGivesADeviceError) {
   auto camera = open_camera(fake.serial());
   camera->configure(software_triggered());
   camera->start();
-  std::optional<Frame> frame;
-  for (int attempt = 0; attempt < 3 && !frame; ++attempt) {
-    camera->software_trigger();
-    frame = camera->next_frame(std::chrono::milliseconds(1000));
-  }
-  ASSERT_TRUE(frame) << "the stand-alone fake camera sent no frame";
+  ASSERT_TRUE(triggered_frame(*camera)) << "the stand-alone fake camera sent no frame";
   fake.kill_now();
-  try {
-    for (int i = 0; i < 10; ++i) {
-      camera->software_trigger();
-      camera->next_frame(std::chrono::milliseconds(300));
-    }
-    FAIL() << "no error from a killed camera";
-  } catch (const Error& e) {
-    EXPECT_EQ(e.kind(), ErrorKind::device);
-    EXPECT_NE(std::string(e.what()).find("vanished mid-stream"), std::string::npos) << e.what();
-  }
+  expect_vanished(*camera);
 }
 
 }  // namespace
