@@ -9,3 +9,9 @@ goniocal_add_gtest(emulator_hil_tests emulator
   TIMEOUT 120)
 target_compile_definitions(emulator_hil_tests PRIVATE GONIOCAL_EMULATOR="$<TARGET_FILE:goniocal-emulator>")
 add_dependencies(emulator_hil_tests goniocal-emulator)
+
+if(TARGET goniocal)
+  goniocal_add_script_test(cli_hil emulator
+    COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/cli_hil.py $<TARGET_FILE:goniocal>
+    TIMEOUT 180)
+endif()
