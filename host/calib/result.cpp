@@ -131,7 +131,10 @@ std::string result_to_json(const CalibrationResult& r) {
     }
     j["cross_validation"] = {{"groups", groups},
                              {"mean", intrinsics_json(r.cross_validation->mean)},
-                             {"std", intrinsics_json(r.cross_validation->std_dev)}};
+                             {"std", intrinsics_json(r.cross_validation->std_dev)},
+                             {"outer_ring", {{"n_observations", r.cross_validation->outer_ring_n},
+                                             {"rms_px", r.cross_validation->outer_ring_rms_px},
+                                             {"rms_arcsec", r.cross_validation->outer_ring_rms_arcsec}}}};
   } else {
     j["cross_validation"] = nullptr;
   }
@@ -234,6 +237,12 @@ CalibrationResult result_from_json(std::string_view text, const std::string& whe
       }
       out.mean = intrinsics_from(member(cv, "mean", where), where, "cross_validation.mean");
       out.std_dev = intrinsics_from(member(cv, "std", where), where, "cross_validation.std");
+      if (cv.contains("outer_ring")) {
+        const auto& ring = cv["outer_ring"];
+        out.outer_ring_n = ring.value("n_observations", size_t{0});
+        out.outer_ring_rms_px = ring.value("rms_px", 0.0);
+        out.outer_ring_rms_arcsec = ring.value("rms_arcsec", 0.0);
+      }
       r.cross_validation = out;
     }
     if (j.contains("per_point_fits")) {

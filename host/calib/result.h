@@ -66,6 +66,11 @@ struct CrossValidationGroup {
 struct CrossValidation {
   std::vector<CrossValidationGroup> groups;
   model::Intrinsics mean{}, std_dev{};
+  // Extrapolation: fitted on the positions within 2/3 of the largest |psi| and |phi|, the outer
+  // ring predicted (what interleaved subsets cannot show: how the distortion model extrapolates).
+  size_t outer_ring_n = 0;
+  double outer_ring_rms_px = 0;
+  double outer_ring_rms_arcsec = 0;
 };
 
 // The published model fitted to one reference point alone: with points at several distances this

@@ -28,6 +28,32 @@ std::vector<int> grid_indices(const std::vector<double>& angles) {
 
 double per_coordinate_rms(const CalibrationResult& r) { return std::sqrt((r.rms_u_px * r.rms_u_px + r.rms_v_px * r.rms_v_px) / 2); }
 
+struct HeldOut {
+  size_t n = 0;
+  double rms_px = 0, rms_arcsec = 0;  // per coordinate
+};
+
+// Residuals of `held` under a fit that did not see it. With --robust the held-out positions get
+// the same k-sigma test the fit applied to its own.
+HeldOut predict_held_out(const CalibrationResult& fit, const ObservationSet& held, const SolveOptions& options) {
+  double sum_px = 0, sum_angle = 0;
+  HeldOut out;
+  const double sigma = per_coordinate_rms(fit);
+  for (const auto& o : held.observations) {
+    double uv[2];
+    if (!predict_observation(fit, o, uv)) continue;
+    const double du = uv[0] - o.u, dv = uv[1] - o.v;
+    if (options.robust && std::hypot(du, dv) > options.reject_k_sigma * sigma) continue;
+    sum_px += du * du + dv * dv;
+    sum_angle += std::pow(du / fit.intrinsics[model::ax], 2) + std::pow(dv / fit.intrinsics[model::ay], 2);
+    ++out.n;
+  }
+  if (out.n == 0) throw Error(ErrorKind::solve_failed, held.source + ": no observation could be predicted");
+  out.rms_px = std::sqrt(sum_px / (2.0 * static_cast<double>(out.n)));
+  out.rms_arcsec = std::sqrt(sum_angle / (2.0 * static_cast<double>(out.n))) * kRadToArcsec;
+  return out;
+}
+
 }  // namespace
 
 CrossValidation cross_validate(const ObservationSet& set, const CameraSpec& camera, const SolveOptions& options) {
@@ -53,23 +79,24 @@ CrossValidation cross_validate(const ObservationSet& set, const CameraSpec& came
     group.intrinsics = own.intrinsics;
     group.rms_px = per_coordinate_rms(own);
     const CalibrationResult rest = solve_rotary(others[k], camera, fast);
-    double sum_px = 0, sum_angle = 0;
-    size_t n = 0;
-    // With --robust the held-out positions get the same k-sigma test the fit applied to its own.
-    const double rest_sigma = per_coordinate_rms(rest);
-    for (const auto& o : groups[k].observations) {
-      double uv[2];
-      if (!predict_observation(rest, o, uv)) continue;
-      const double du = uv[0] - o.u, dv = uv[1] - o.v;
-      if (options.robust && std::hypot(du, dv) > options.reject_k_sigma * rest_sigma) continue;
-      sum_px += du * du + dv * dv;
-      sum_angle += std::pow(du / rest.intrinsics[model::ax], 2) + std::pow(dv / rest.intrinsics[model::ay], 2);
-      ++n;
-    }
-    if (n == 0) throw Error(ErrorKind::solve_failed, groups[k].source + ": no observation could be predicted");
-    group.heldout_rms_px = std::sqrt(sum_px / (2.0 * static_cast<double>(n)));
-    group.heldout_rms_arcsec = std::sqrt(sum_angle / (2.0 * static_cast<double>(n))) * kRadToArcsec;
+    const HeldOut held = predict_held_out(rest, groups[k], options);
+    group.heldout_rms_px = held.rms_px;
+    group.heldout_rms_arcsec = held.rms_arcsec;
     cv.groups.push_back(group);
+  }
+  double largest_psi = 0, largest_phi = 0;
+  for (const auto& o : set.observations)
+    largest_psi = std::max(largest_psi, std::abs(o.psi_deg)), largest_phi = std::max(largest_phi, std::abs(o.phi_deg));
+  ObservationSet inner{set.source + " (inner 2/3)", {}}, ring{set.source + " (outer ring)", {}};
+  for (const auto& o : set.observations) {
+    const bool inside = std::abs(o.psi_deg) <= largest_psi * 2 / 3 + 1e-9 && std::abs(o.phi_deg) <= largest_phi * 2 / 3 + 1e-9;
+    (inside ? inner : ring).observations.push_back(o);
+  }
+  if (!ring.observations.empty()) {
+    const HeldOut held = predict_held_out(solve_rotary(inner, camera, fast), ring, options);
+    cv.outer_ring_n = held.n;
+    cv.outer_ring_rms_px = held.rms_px;
+    cv.outer_ring_rms_arcsec = held.rms_arcsec;
   }
   for (size_t p = 0; p < static_cast<size_t>(model::kIntrinsicCount); ++p) {
     double mean = 0, var = 0;

@@ -198,7 +198,9 @@ std::string summary_markdown(const CalibrationResult& r, const std::vector<std::
         md << " | " << format_number(values[static_cast<size_t>(p)], digits);
       md << " | | | |\n";
     }
-    md << "\n";
+    md << "\nExtrapolation: fitted on the inner 2/3 of the table range, the outer ring (" << r.cross_validation->outer_ring_n
+       << " positions) is predicted to " << format_number(r.cross_validation->outer_ring_rms_px, 3) << " px ("
+       << format_number(r.cross_validation->outer_ring_rms_arcsec, 3) << " arcsec) per coordinate.\n\n";
   }
   md << "## Plots\n\n";
   for (const auto& p : plots) md << "![" << p << "](" << p << ")\n\n";

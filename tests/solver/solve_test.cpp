@@ -159,6 +159,10 @@ TEST(CrossValidation, SplitsLikeTheMethodAndPredictsHeldOutPositionsAtTheNoise) 
     EXPECT_NEAR(g.heldout_rms_px, 0.06, 0.012) << g.name;
     EXPECT_NEAR(g.heldout_rms_arcsec, g.heldout_rms_px / config.intrinsics[model::ax] * 206264.8, 0.2);
   }
+  // Extrapolating the distortion polynomial to the outer ring costs more than interpolating.
+  EXPECT_EQ(cv.outer_ring_n, 625u - 17u * 17u);
+  EXPECT_GT(cv.outer_ring_rms_px, 0.055);
+  EXPECT_LT(cv.outer_ring_rms_px, 1.0);
   EXPECT_GT(cv.std_dev[model::ax], 0);
   EXPECT_LT(cv.std_dev[model::ax], 1.0);
 }
