@@ -26,7 +26,7 @@
 namespace goniocal::rig {
 
 constexpr uint8_t kPsi = 0, kPhi = 1;
-constexpr uint8_t kBothAxes = 0x3;
+constexpr uint8_t kPsiOnly = 0x1, kPhiOnly = 0x2, kBothAxes = 0x3;  // axis masks
 
 // Names of the protocol's fault causes, including the ones the firmware appends after the
 // message table's (stall 8, exposure_not_confirmed 9, watchdog_reset 10, trigger_lost 11).

@@ -41,7 +41,19 @@ def main():
     ctl = os.path.join(tmp, "control.sock")
     truth = os.path.join(tmp, "truth.csv")
     check(run("emulator", "--help").stdout.startswith("goniocal-emulator"), "emulator --help prints usage")
-    emu = subprocess.Popen([GONIOCAL, "emulator", "--speed", "max", "--control", ctl, "--ground-truth", truth],
+    run("emulator", "--speed", expect=2)
+    bad_plant = os.path.join(tmp, "bad_plant.json")
+    with open(bad_plant, "w") as f:
+        json.dump({"axes": {"psi": {"natural_hz": 18, "dampnig_ratio": 0.1}}}, f)
+    p = run("emulator", "--plant", bad_plant, expect=3)
+    check("axes.psi.dampnig_ratio" in p.stderr and "unknown key" in p.stderr,
+          f"a bad plant file names file and key: {p.stderr.strip()}")
+    plant = os.path.join(tmp, "plant.json")
+    with open(plant, "w") as f:  # a stiffer, better damped table with its index elsewhere
+        json.dump({"axes": {"psi": {"natural_hz": 40, "damping_ratio": 0.2, "index_deg": -3.0}},
+                   "camera": {"exposure_us": 500}}, f)
+    emu = subprocess.Popen([GONIOCAL, "emulator", "--plant", plant, "--speed", "max", "--control", ctl,
+                            "--ground-truth", truth],
                            stdout=subprocess.PIPE, text=True)
     try:
         pty = None

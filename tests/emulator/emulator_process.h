@@ -58,10 +58,11 @@ class EmulatorProcess {
       std::string text(line);
       if (!text.empty() && text.back() == '\n') text.pop_back();
       if (text.rfind("pty ", 0) == 0) pty_ = text.substr(4);
+      if (text.rfind("tcp ", 0) == 0) tcp_ = "tcp://" + text.substr(4);
       if (text == "ready") break;
     }
     stdout_ = stream;
-    if (pty_.empty()) throw std::runtime_error("the emulator printed no pty line");
+    if (pty_.empty() && tcp_.empty()) throw std::runtime_error("the emulator printed no endpoint");
   }
   ~EmulatorProcess() {
     if (pid_ > 0) {
@@ -75,6 +76,7 @@ class EmulatorProcess {
   EmulatorProcess& operator=(const EmulatorProcess&) = delete;
 
   const std::string& pty() const { return pty_; }
+  const std::string& tcp() const { return tcp_; }  // "tcp://127.0.0.1:PORT" with --tcp
 
   // One control-socket command; returns the emulator's answer line ("ok ..." / "error ...").
   std::string control(const std::string& command) const {
@@ -120,7 +122,7 @@ class EmulatorProcess {
   static inline int counter_ = 0;
   pid_t pid_ = -1;
   FILE* stdout_ = nullptr;
-  std::string pty_, control_, ground_truth_;
+  std::string pty_, tcp_, control_, ground_truth_;
 };
 
 }  // namespace goniocal::emulator_test

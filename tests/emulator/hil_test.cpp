@@ -225,5 +225,33 @@ TEST(Hil, LossyLinkExecutesEveryCommandExactlyOnce) {
             0u);
 }
 
+TEST(Hil, ACableDisconnectIsRiddenOut) {
+  EmulatorProcess emulator;
+  auto rig = connect(emulator);
+  rig->home();
+  ASSERT_EQ(emulator.control("disconnect 600"), "ok");
+  // Sent into the dead cable: the link retransmits (and reconnects) until it comes back.
+  rig::MoveRequest move;
+  move.target = {3.0, 4.0};
+  rig::MoveResult result = rig->move(move);
+  ASSERT_TRUE(result.settled);
+  EXPECT_LE(std::abs(result.settled->counts[1] - rig->deg_to_counts(1, 4.0)), 3);
+  EXPECT_EQ(rig->status().state, "ready");
+}
+
+TEST(Hil, TheSamePortServesTcp) {
+  EmulatorProcess emulator({"--no-pty", "--tcp", "0"});
+  ASSERT_EQ(emulator.tcp().rfind("tcp://127.0.0.1:", 0), 0u);
+  link::LinkOptions options;
+  options.connect_timeout = milliseconds(5000);
+  auto rig = rig::RigClient::open(emulator.tcp(), options);
+  EXPECT_EQ(link::text_field(rig->identity().board_name, sizeof rig->identity().board_name), "goniocal-sim");
+  EXPECT_EQ(rig->identity().counts_per_rev[0], 8388608u);
+  EXPECT_NE(rig->identity().capabilities & GP_CAP_EMULATED, 0u);
+  rig->home(rig::kPhiOnly);
+  EXPECT_TRUE(rig->status().axes[1].homed);
+  EXPECT_FALSE(rig->status().axes[0].homed);
+}
+
 }  // namespace
 }  // namespace goniocal::emulator_test
