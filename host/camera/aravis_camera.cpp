@@ -116,8 +116,12 @@ class AravisCamera final : public Camera {
     for (;;) {
       if (control_lost_) throw vanished("the control channel was lost");
       const auto left = std::chrono::duration_cast<std::chrono::microseconds>(deadline - std::chrono::steady_clock::now());
-      ArvBuffer* buffer = left.count() > 0 ? arv_stream_timeout_pop_buffer(stream_, guint64(left.count())) : nullptr;
+      // A zero timeout polls (draining stale frames): an empty queue is then no timeout.
+      const bool poll = timeout.count() <= 0;
+      ArvBuffer* buffer = poll ? arv_stream_try_pop_buffer(stream_)
+                          : left.count() > 0 ? arv_stream_timeout_pop_buffer(stream_, guint64(left.count())) : nullptr;
       if (!buffer) {
+        if (poll) return std::nullopt;
         {
           std::lock_guard lock(stats_mutex_);
           ++stats_.timeouts;

@@ -76,8 +76,9 @@ class Camera {
   virtual void configure(const CameraConfig& config) = 0;
   virtual void start() = 0;
   virtual void stop() = 0;
-  // The next complete frame, or nullopt when none arrived within `timeout`. Throws
-  // Error(device) when the camera has vanished (no answer on its control channel).
+  // The next complete frame, or nullopt when none arrived within `timeout` (0 = poll: only a
+  // frame already waiting). Throws Error(device) when the camera has vanished (no answer on its
+  // control channel).
   virtual std::optional<Frame> next_frame(std::chrono::milliseconds timeout) = 0;
   // Releases one frame in TriggerMode::software. Throws Error(device) when unsupported.
   virtual void software_trigger() = 0;

@@ -50,7 +50,7 @@ class ReplayCamera final : public Camera {
       std::lock_guard lock(mutex_);
       const bool released = trigger_ == TriggerMode::free_run ? next_ < files_.size() : pending_triggers_ > 0;
       if (!released || next_ >= files_.size()) {
-        ++stats_.timeouts;
+        if (timeout.count() > 0) ++stats_.timeouts;  // a poll of an empty stream is no timeout
         std::this_thread::sleep_for(std::min(timeout, std::chrono::milliseconds(5)));
         return std::nullopt;
       }

@@ -83,8 +83,10 @@ TEST(AravisFakeCamera, SoftwareTriggerGivesOneFrameEachAndUnwrapsTheFrameId) {
   auto camera = open_camera(fake.serial());
   camera->configure(software_triggered());
   camera->start();
-  // No trigger, no frame.
+  // No trigger, no frame; a poll (zero timeout) of the empty stream is not counted as a timeout.
   EXPECT_FALSE(camera->next_frame(std::chrono::milliseconds(300)));
+  EXPECT_FALSE(camera->next_frame(std::chrono::milliseconds(0)));
+  EXPECT_EQ(camera->stats().timeouts, 1u);
   // The fake camera starts its 16-bit block id near 65400: 200 frames cross the wrap.
   std::optional<std::uint64_t> first, previous;
   for (int i = 0; i < 200; ++i) {
