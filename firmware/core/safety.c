@@ -23,7 +23,7 @@ void rig_safety_fault(rig_core* core, rig_fault fault, uint8_t axis) {
   rig_event event;
   rig_event_prepare(core, &event, RIG_EVENT_FAULT);
   event.fault = (uint8_t)fault;
-  event.axis_mask = axis < RIG_AXIS_COUNT ? (uint8_t)(1u << axis) : 0u;
+  event.axis_mask = (uint8_t)(axis < RIG_AXIS_COUNT ? 1u << axis : 0u);
   rig_event_push(core, &event);
 }
 

@@ -139,6 +139,29 @@ INSTANTIATE_TEST_SUITE_P(
       return name;
     });
 
+TEST(Hil, ALimitSwitchInTheWayStopsTheMove) {
+  // A plant whose + switch of psi sits inside the soft limits (a misconfigured rig).
+  const std::string plant_path = ::testing::TempDir() + "limit_plant.json";
+  std::ofstream(plant_path) << R"({"axes": {"psi": {"limit_pos_deg": 12.0}}})";
+  EmulatorProcess emulator({"--plant", plant_path});
+  auto rig = connect(emulator);
+  rig->home();
+  rig::MoveRequest move;
+  move.target = {30.0, std::nullopt};
+  try {
+    rig->move(move);
+    FAIL() << "the move through the switch settled";
+  } catch (const rig::RigFault& e) {
+    EXPECT_EQ(e.report().name, "limit switch");
+    EXPECT_EQ(e.report().axis, 0);
+    EXPECT_NEAR(e.report().deg[0], 12.0 - 1.2345, 0.05);  // switch angle, from the index
+  }
+  expect_motion_stopped(*rig, emulator);
+  rig->clear_fault();  // allowed on the switch; moving back off it works
+  move.target = {5.0, std::nullopt};
+  EXPECT_TRUE(rig->move(move).settled);
+}
+
 TEST(Hil, ExposureNeverConfirmedFailsTheTrigger) {
   EmulatorProcess emulator;
   auto rig = connect(emulator);
