@@ -6,6 +6,7 @@ add_library(goniocal_chessboard STATIC
   corner_response.cpp
   refine.cpp
   detect.cpp
+  plain_detect.cpp
   calibrate.cpp
 )
 target_include_directories(goniocal_chessboard PUBLIC ${PROJECT_SOURCE_DIR}/host)

@@ -27,11 +27,10 @@ namespace goniocal::chessboard {
 namespace {
 
 constexpr double kMatchRadius = 0.3;  // squares: a prediction meets a candidate this close
+// Refinement windows stop growing here: beyond ~700 pixels the fit costs more than it gains.
+constexpr double kMaxRefineRadius = 15.0;
 
-cv::Point2d apply(const cv::Matx33d& h, cv::Point2d p) {
-  cv::Vec3d q = h * cv::Vec3d(p.x, p.y, 1.0);
-  return {q[0] / q[2], q[1] / q[2]};
-}
+cv::Point2d apply(const cv::Matx33d& h, cv::Point2d p) { return apply_homography(h, p); }
 
 double signed_area(const std::array<cv::Point2d, 4>& q) {
   double a = 0;
@@ -53,12 +52,6 @@ double local_scale(const cv::Matx33d& h, cv::Point2d p) {
   cv::Point2d o = apply(h, p);
   return std::min(cv::norm(apply(h, p + cv::Point2d(1, 0)) - o),
                   cv::norm(apply(h, p + cv::Point2d(0, 1)) - o));
-}
-
-double patch_mean(const cv::Mat& grey, cv::Point2d p, int r) {
-  int x = static_cast<int>(std::lround(p.x)), y = static_cast<int>(std::lround(p.y));
-  if (x - r < 0 || y - r < 0 || x + r >= grey.cols || y + r >= grey.rows) return NAN;
-  return cv::mean(grey(cv::Rect(x - r, y - r, 2 * r + 1, 2 * r + 1)))[0];
 }
 
 struct Hypothesis {
@@ -262,7 +255,7 @@ FrameAttempt try_frame(const cv::Mat& grey, const ImprovedBoard& board, const Ba
     cv::Point2d ex = apply(best.h, board_point + cv::Point2d(0.1, 0)) - o;
     cv::Point2d ey = apply(best.h, board_point + cv::Point2d(0, 0.1)) - o;
     cv::Point2d d1 = hourglass ? ex + ey : ex, d2 = hourglass ? ex - ey : ey;
-    double radius = std::clamp((hourglass ? 0.3 : 0.4) * scale, 3.0, 30.0);
+    double radius = std::clamp((hourglass ? 0.3 : 0.4) * scale, 3.0, kMaxRefineRadius);
     RefinedCorner r = options.refinement == Refinement::edge_model
                           ? refine_edge_model(grey, start, d1, d2, radius)
                           : refine_forstner(grey, start, std::min(radius, 0.25 * scale));
@@ -393,8 +386,7 @@ Detection detect_board(const cv::Mat& image, const BoardSpec& board, const Detec
     image.convertTo(grey8, CV_8U, 255.0 / std::max(1.0, max_value));
   }
   if (board.improved) return detect_improved(grey, grey8, board.improved_board, options);
-  det.reason = "plain boards are not supported yet";
-  return det;
+  return detect_plain(grey, board.plain_board, options);
 }
 
 cv::Mat load_grey_image(const std::filesystem::path& path) {

@@ -4,9 +4,30 @@
 #include <array>
 #include <vector>
 
+#include <cmath>
 #include <opencv2/core.hpp>
 
 namespace goniocal::chessboard {
+
+struct Detection;
+struct DetectorOptions;
+struct PlainBoard;
+
+// --- shared helpers -------------------------------------------------------------------------
+inline cv::Point2d apply_homography(const cv::Matx33d& h, cv::Point2d p) {
+  cv::Vec3d q = h * cv::Vec3d(p.x, p.y, 1.0);
+  return {q[0] / q[2], q[1] / q[2]};
+}
+
+// Mean grey level of the (2r+1)^2 patch around p; NaN when it leaves the image.
+inline double patch_mean(const cv::Mat& grey, cv::Point2d p, int r) {
+  int x = static_cast<int>(std::lround(p.x)), y = static_cast<int>(std::lround(p.y));
+  if (x - r < 0 || y - r < 0 || x + r >= grey.cols || y + r >= grey.rows) return NAN;
+  return cv::mean(grey(cv::Rect(x - r, y - r, 2 * r + 1, 2 * r + 1)))[0];
+}
+
+// --- plain_detect.cpp -----------------------------------------------------------------------
+Detection detect_plain(const cv::Mat& grey, const PlainBoard& board, const DetectorOptions& options);
 
 // --- bars.cpp -------------------------------------------------------------------------------
 struct BarCandidate {

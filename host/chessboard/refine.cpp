@@ -122,7 +122,8 @@ RefinedCorner refine_edge_model(const cv::Mat& grey, cv::Point2d start, cv::Poin
   p[2] = std::atan2(dir1.y, dir1.x), p[3] = std::atan2(dir2.y, dir2.x);
   p[6] = std::max(0.7, radius / 8);
 
-  for (int pass = 0; pass < 3; ++pass) {
+  constexpr int kPasses = 2;  // the second pass re-centres the window on the first's result
+  for (int pass = 0; pass < kPasses; ++pass) {
     cv::Point2d centre(p[0], p[1]);
     if (!inside(grey, centre, radius + 2)) return out;
     std::vector<Sample> samples = window_samples(grey, centre, radius);
@@ -158,7 +159,7 @@ RefinedCorner refine_edge_model(const cv::Mat& grey, cv::Point2d start, cv::Poin
       Vec trial_jtr;
       double trial_cost = evaluate(samples, trial, &trial_jtj, &trial_jtr);
       if (trial_cost < cost) {
-        bool small = std::hypot(step[0], step[1]) < 1e-5;
+        bool small = std::hypot(step[0], step[1]) < 1e-4 || cost - trial_cost < 1e-8 * cost;
         p = trial, cost = trial_cost, jtj = trial_jtj, jtr = trial_jtr;
         lambda = std::max(lambda / 10, 1e-9);
         if (small) break;
@@ -167,7 +168,7 @@ RefinedCorner refine_edge_model(const cv::Mat& grey, cv::Point2d start, cv::Poin
         if (lambda > 1e8) break;
       }
     }
-    if (pass == 2) {
+    if (pass == kPasses - 1) {
       // Uncertainty of the weighted fit (sandwich form): the pixel noise variance estimated
       // from the weighted residuals, times (J'WJ)^-1 J'W^2J (J'WJ)^-1.
       Mat inv, jtw2j;

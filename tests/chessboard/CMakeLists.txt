@@ -3,3 +3,4 @@ goniocal_add_gtest(chessboard_pattern_test chessboard SOURCES pattern_test.cpp
 goniocal_add_gtest(chessboard_detect_test chessboard SOURCES detect_test.cpp LIBS goniocal_chessboard)
 goniocal_add_gtest(chessboard_reject_test chessboard SOURCES reject_test.cpp LIBS goniocal_chessboard)
 goniocal_add_gtest(chessboard_calibrate_test chessboard SOURCES calibrate_test.cpp LIBS goniocal_chessboard)
+goniocal_add_gtest(chessboard_plain_test chessboard SOURCES plain_test.cpp LIBS goniocal_chessboard)

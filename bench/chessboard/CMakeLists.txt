@@ -1,0 +1,4 @@
+# `chessboard_bench`: goniocal's detector against OpenCV's and mrgingham on exact renders.
+add_executable(chessboard_bench chessboard_bench.cpp)
+target_link_libraries(chessboard_bench PRIVATE goniocal_chessboard)
+goniocal_warnings(chessboard_bench)
