@@ -98,6 +98,7 @@ class SpotPredictor {
 // One reason a position must be taken again; after RunOptions::max_attempts it stops the run.
 struct Retry {
   std::string why;
+  bool camera_suspect = false;  // the camera, not the rig, may be the cause
 };
 
 class Session {
@@ -152,6 +153,7 @@ class Session {
   uint32_t trigger_count_ = 0;
   std::unique_ptr<JournalWriter> journal_;
   std::map<int, std::pair<double, double>> zero_spot_;  // pass -> first zero spot
+  std::optional<Observation> last_measured_;             // from the journal, on resume
   RunSummary summary_;
 };
 
@@ -173,6 +175,11 @@ void Session::prepare_directory() {
   summary_.positions_kept = existing.observations.size();
   for (const Observation& o : existing.observations) {
     if (o.kind == PositionKind::zero_revisit && !zero_spot_.count(o.pass)) zero_spot_[o.pass] = {o.u, o.v};
+  }
+  if (!existing.observations.empty()) {
+    // Carry on as the run was going: the same exposure, the same spot tracking.
+    last_measured_ = existing.observations.back();
+    exposure_us_ = last_measured_->exposure_us;
   }
   if (existing.torn_bytes > 0) log("journal: a record torn by the crash was cut off; that position is measured again");
   if (options_.resume) {
@@ -206,6 +213,7 @@ void Session::connect_rig() {
 }
 
 void Session::connect_camera() {
+  camera_.reset();  // release the old one's control channel before taking it again
   camera_ = camera::open_camera(options_.camera);
   const camera::CameraInfo info = camera_->info();
   if (!info.hardware_trigger) log("camera: " + info.note + "; frames are matched by sequence");
@@ -239,7 +247,14 @@ void Session::configure_roi(const std::optional<Eigen::Vector2d>& centre, int si
 }
 
 void Session::home_if_needed() {
-  const gp_status_reply status = rig_->get_status();
+  gp_status_reply status = rig_->get_status();
+  if (status.fault_cause == GP_FAULT_HEARTBEAT_LOST) {
+    // The host that ran before us died mid-move and the rig stopped, as it should: that needs
+    // no person, and the interrupted position is measured again.
+    log("rig: clearing the heartbeat-lost fault the previous host session left behind");
+    rig_->clear_fault();
+    status = rig_->get_status();
+  }
   if (status.fault_cause != GP_FAULT_NONE) {
     throw Error(ErrorKind::rig_fault, "the rig on " + options_.port + " is in a latched fault (cause " +
                                           std::to_string(status.fault_cause) + ", axis " +
@@ -299,7 +314,7 @@ gp_triggered_event Session::await_trigger(uint32_t after_count, const PlannedPos
 
 camera::Frame Session::await_frame() {
   auto frame = camera_->next_frame(kFrameTimeout);
-  if (!frame) throw Retry{"the camera delivered no frame for the trigger"};
+  if (!frame) throw Retry{"the camera delivered no frame for the trigger", true};
   return std::move(*frame);
 }
 
@@ -445,6 +460,10 @@ void Session::start_pass(int pass) {
   const Pass& p = plan_.passes[static_cast<size_t>(pass)];
   predictor_.reset();
   if (auto z = zero_spot_.find(pass); z != zero_spot_.end()) predictor_.learn_zero(z->second.first, z->second.second);
+  if (last_measured_ && last_measured_->pass == pass && last_measured_->kind == PositionKind::grid) {
+    predictor_.observed(last_measured_->commanded_psi_deg, last_measured_->commanded_phi_deg, last_measured_->u,
+                        last_measured_->v);
+  }
   if (!p.prompt.empty()) log("pass " + std::to_string(pass) + " (" + p.point_id + "): " + p.prompt);
   if (!options_.on_pass.empty()) {
     std::string command = options_.on_pass;
@@ -501,6 +520,15 @@ RunSummary Session::run() {
                                              options_.directory.string());
         }
         recover(r.why, attempt);
+        if (r.camera_suspect && attempt >= 2) {
+          // A camera that stays silent may stream to a dead host: a GigE camera keeps the stream
+          // destination (and control) of a host that was killed until its heartbeat times out.
+          try {
+            connect_camera();
+          } catch (const Error& again) {
+            log(std::string("camera reopen failed: ") + again.what());
+          }
+        }
       } catch (const Error& e) {
         if (e.kind() != ErrorKind::communication && e.kind() != ErrorKind::device) throw;
         if (attempt >= options_.max_attempts) {

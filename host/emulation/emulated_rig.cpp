@@ -127,7 +127,11 @@ void EmulatedRig::on_trigger(const sim::TriggerEvent& event) {
   double uv[2];
   std::optional<SpotInView> spot;
   if (!lit.empty() && calib::predict_observation(truth_, where, uv)) spot = SpotInView{uv[0], uv[1]};
-  camera_->trigger(spot);
+  // Angles rounded to 0.01 deg name the scene: far coarser than the settle window, far finer
+  // than any grid step.
+  const auto key = std::hash<std::string>{}(lit + "@" + std::to_string(std::lround(where.psi_deg * 100)) + "," +
+                                            std::to_string(std::lround(where.phi_deg * 100)));
+  camera_->trigger(spot, key);
 }
 
 std::string EmulatedRig::command(const std::string& line) {

@@ -3,6 +3,8 @@
 #include <arv.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -29,6 +31,22 @@ std::string rig_genicam_xml() {
   text.replace(b, software.size(), "<EnumEntry Name=\"Software\" NameSpace=\"Standard\">\n\t\t\t<Value>2</Value>");
   text.replace(a, line0.size(), "<EnumEntry Name=\"Line0\" NameSpace=\"Standard\">\n\t\t\t<Value>1</Value>");
   return text;
+}
+
+uint64_t splitmix64(uint64_t x) {
+  x += 0x9E3779B97F4A7C15ull;
+  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
+  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
+  return x ^ (x >> 31);
+}
+
+// Two independent standard normal numbers from one 64-bit key (Box-Muller).
+std::pair<double, double> gaussian_pair(uint64_t key) {
+  const uint64_t a = splitmix64(key), b = splitmix64(a);
+  const double u1 = (static_cast<double>(a >> 11) + 0.5) * 0x1.0p-53;
+  const double u2 = static_cast<double>(b >> 11) * 0x1.0p-53;
+  const double r = std::sqrt(-2.0 * std::log(u1));
+  return {r * std::cos(2 * M_PI * u2), r * std::sin(2 * M_PI * u2)};
 }
 
 }  // namespace
@@ -68,7 +86,7 @@ ArvFakeCamera* VirtualCamera::fake() const { return arv_gv_fake_camera_get_fake_
 
 std::string VirtualCamera::device_id() const { return "Aravis-Fake-" + options_.serial; }
 
-void VirtualCamera::trigger(std::optional<SpotInView> spot) {
+void VirtualCamera::trigger(std::optional<SpotInView> spot, uint64_t scene_key) {
   std::lock_guard lock(mutex_);
   if (!camera_) return;
   ++triggers_;
@@ -76,7 +94,7 @@ void VirtualCamera::trigger(std::optional<SpotInView> spot) {
     ++dropped_;  // the trigger pulse was missed: no exposure, no frame
     return;
   }
-  pending_.push_back(spot);
+  pending_.push_back({spot, scene_key});
   arv_fake_camera_write_register(fake(), ARV_FAKE_CAMERA_REGISTER_TRIGGER_SOFTWARE, 1);
 }
 
@@ -105,32 +123,27 @@ uint64_t VirtualCamera::frames_dropped() const {
 
 void VirtualCamera::fill(ArvBuffer* buffer, void* user, uint32_t exposure_us, uint32_t, int pixel_format) {
   auto* self = static_cast<VirtualCamera*>(user);
-  std::optional<SpotInView> spot;
-  uint64_t frame_number = 0;
+  PendingFrame pending;
   {
     std::lock_guard lock(self->mutex_);
     if (!self->pending_.empty()) {
-      spot = self->pending_.front();
+      pending = self->pending_.front();
       self->pending_.pop_front();
     }
-    frame_number = ++self->rendered_;
+    ++self->rendered_;
   }
+  const std::optional<SpotInView>& spot = pending.spot;
   guint32 x0 = 0, y0 = 0;
   arv_fake_camera_read_register(self->fake(), ARV_FAKE_CAMERA_REGISTER_X_OFFSET, &x0);
   arv_fake_camera_read_register(self->fake(), ARV_FAKE_CAMERA_REGISTER_Y_OFFSET, &y0);
   const int width = arv_buffer_get_image_width(buffer), height = arv_buffer_get_image_height(buffer);
   const bool sixteen = pixel_format == ARV_PIXEL_FORMAT_MONO_16;
 
-  vision::SpotScene scene;
+  vision::SpotScene scene;  // noise-free: the noise is added below, per sensor pixel
   scene.width = width;
   scene.height = height;
-  scene.bits = sixteen ? 16 : 8;
-  scene.full_scale = sixteen ? 65535 : 255;
   const double scale = sixteen ? 256.0 : 1.0;
   scene.background = self->options_.background_dn * scale;
-  scene.read_noise = self->options_.read_noise_dn * scale;
-  scene.electrons_per_dn = self->options_.electrons_per_dn / scale;
-  scene.seed = self->options_.seed * 1000003u + frame_number;
   if (spot) {
     vision::RenderedSpot s;
     s.u = spot->u - x0;
@@ -139,7 +152,24 @@ void VirtualCamera::fill(ArvBuffer* buffer, void* user, uint32_t exposure_us, ui
     s.flux = self->options_.flux_dn_per_us * exposure_us * scale;
     scene.spots.push_back(s);
   }
-  const cv::Mat image = vision::render_spot_image(scene);
+  const cv::Mat expected = vision::render_expected(scene);
+  // Shot and read noise from a hash of (scene, absolute pixel): the same scene gives the same
+  // noise whatever the ROI, and a sub-pixel change of the spot does not reshuffle it.
+  const double full_scale = sixteen ? 65535.0 : 255.0;
+  const double gain = self->options_.electrons_per_dn / scale;
+  const double read_noise = self->options_.read_noise_dn * scale;
+  const uint64_t key = self->options_.seed * 0x9E3779B97F4A7C15ull ^ pending.scene_key;
+  cv::Mat image(height, width, sixteen ? CV_16U : CV_8U);
+  for (int y = 0; y < height; ++y) {
+    for (int x = 0; x < width; ++x) {
+      const double mean = expected.at<double>(y, x);
+      const uint64_t pixel = (static_cast<uint64_t>(y + static_cast<int>(y0)) << 32) | static_cast<uint64_t>(x + static_cast<int>(x0));
+      const auto [z1, z2] = gaussian_pair(key ^ (pixel * 0xD1B54A32D192ED03ull));
+      const double value = std::clamp(std::round(mean + std::sqrt(std::max(mean, 0.0) / gain) * z1 + read_noise * z2), 0.0, full_scale);
+      if (sixteen) image.at<uint16_t>(y, x) = static_cast<uint16_t>(value);
+      else image.at<uint8_t>(y, x) = static_cast<uint8_t>(value);
+    }
+  }
   // The buffer reports no size while being filled; the fake camera sized it for this payload.
   auto* data = static_cast<uint8_t*>(const_cast<void*>(arv_buffer_get_data(buffer, nullptr)));
   const size_t row = static_cast<size_t>(width) * (sixteen ? 2 : 1);

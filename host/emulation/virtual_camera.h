@@ -57,8 +57,11 @@ class VirtualCamera {
   std::string device_id() const;
 
   // The trigger input: called from the emulator's thread at every trigger edge with where the
-  // spot is at that instant. Queues the image and releases one frame.
-  void trigger(std::optional<SpotInView> spot);
+  // spot is at that instant (nullopt: the LED is off or out of view). `scene_key` seeds the frame's
+  // noise: the same for the same scene, so that a position measured again after a crash sees the
+  // noise it saw before, and an interrupted run can be compared with an uninterrupted one.
+  // Queues the image and releases one frame.
+  void trigger(std::optional<SpotInView> spot, uint64_t scene_key);
 
   void set_drop_ratio(double ratio);
   void vanish();  // as if unplugged: the camera stops answering for good
@@ -75,7 +78,11 @@ class VirtualCamera {
   std::string genicam_path_;
   ArvGvFakeCamera* camera_ = nullptr;
   mutable std::mutex mutex_;
-  std::deque<std::optional<SpotInView>> pending_;
+  struct PendingFrame {
+    std::optional<SpotInView> spot;
+    uint64_t scene_key = 0;
+  };
+  std::deque<PendingFrame> pending_;
   std::mt19937_64 rng_;
   uint64_t triggers_ = 0, rendered_ = 0, dropped_ = 0;
 };

@@ -1,0 +1,84 @@
+// Never lose a night: the host is killed with SIGKILL at random moments (some mid-write) and
+// resumed; the journal ends with every position exactly once and the calibration agrees with an
+// uninterrupted run.
+#include <gtest/gtest.h>
+#include <signal.h>
+
+#include <cmath>
+#include <fstream>
+#include <random>
+#include <thread>
+
+#include "acquisition/journal.h"
+#include "calib/result.h"
+#include "emulated_rig.h"
+
+namespace goniocal {
+namespace {
+
+using namespace std::chrono_literals;
+using testing::ChildProcess;
+using testing::run_command;
+using testing::TempDir;
+
+const std::vector<std::string> kGrid = {"--psi", "-8", "8", "2", "--phi", "-8", "8", "2"};  // 81 + 3 zero revisits
+
+size_t journal_lines(const std::filesystem::path& p) {
+  std::ifstream in(p);
+  return static_cast<size_t>(std::count(std::istreambuf_iterator<char>(in), {}, '\n'));
+}
+
+TEST(ResumeAfterKill, EveryPositionExactlyOnceAndTheSameCalibration) {
+  TempDir dir;
+  testing::EmulatedRigProcess rig(dir);
+  auto args = rig.run_args((dir / "interrupted").string());
+  args.insert(args.end(), kGrid.begin(), kGrid.end());
+  std::mt19937 rng(2026);
+  int kills = 0;
+  for (size_t kill_after : {5u, 30u, 55u}) {
+    std::vector<std::string> argv = args;
+    if (kills > 0) argv.push_back("--resume");
+    ChildProcess host(argv);
+    const auto deadline = std::chrono::steady_clock::now() + 300s;
+    while (journal_lines(dir / "interrupted" / "journal") < kill_after && std::chrono::steady_clock::now() < deadline &&
+           !host.wait(0ms)) {
+      std::this_thread::sleep_for(5ms);
+    }
+    // A random moment after that: mid-move, mid-frame or mid-write.
+    std::this_thread::sleep_for(std::chrono::microseconds(std::uniform_int_distribution<int>(0, 300000)(rng)));
+    ASSERT_FALSE(host.wait(0ms)) << "the run ended before it could be killed";
+    host.kill(SIGKILL);
+    ++kills;
+  }
+  args.push_back("--resume");
+  auto finished = run_command(args, 600s);
+  ASSERT_EQ(finished.exit_code, 0) << finished.out << finished.err;
+
+  const acquisition::JournalContents journal = acquisition::read_journal(dir / "interrupted" / "journal");
+  std::vector<int> indices;
+  for (const auto& o : journal.observations) indices.push_back(o.index);
+  std::sort(indices.begin(), indices.end());
+  ASSERT_EQ(indices.size(), 84u);
+  for (int i = 0; i < 84; ++i) EXPECT_EQ(indices[static_cast<size_t>(i)], i) << "each position exactly once";
+  size_t resumes = 0;
+  for (const auto& n : journal.notes) resumes += n.kind == "resume";
+  EXPECT_EQ(resumes, 3u);
+
+  auto uninterrupted_args = rig.run_args((dir / "uninterrupted").string());
+  uninterrupted_args.insert(uninterrupted_args.end(), kGrid.begin(), kGrid.end());
+  auto straight = run_command(uninterrupted_args, 600s);
+  ASSERT_EQ(straight.exit_code, 0) << straight.out << straight.err;
+  const auto a = calib::read_result_json(dir / "interrupted" / "RESULT.json");
+  const auto b = calib::read_result_json(dir / "uninterrupted" / "RESULT.json");
+  EXPECT_EQ(a.n_observations, b.n_observations);
+  for (int i = 0; i < model::kIntrinsicCount; ++i) {
+    const auto k = static_cast<size_t>(i);
+    if (!std::isfinite(a.std[k])) continue;
+    // The emulator seeds each frame's noise by the scene, so the runs see the same noise: what
+    // differs is only the sub-arcsecond settling of the redone positions.
+    EXPECT_LT(std::abs(a.intrinsics[k] - b.intrinsics[k]), 0.2 * a.std[k]) << model::kIntrinsicNames[k];
+  }
+}
+
+}  // namespace
+}  // namespace goniocal
