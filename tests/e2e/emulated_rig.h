@@ -1,6 +1,6 @@
 // The emulated rig (goniocal-rig-emulator) as a child process for end-to-end tests: its pty, its
 // camera and its ground truth. One at a time on a machine: its camera serves GigE Vision on
-// 127.0.0.1:3956, so CTest serialises these tests with RESOURCE_LOCK emulated_rig.
+// 127.0.0.1:3956, so CTest serialises these tests with RESOURCE_LOCK aravis_gige_loopback.
 #pragma once
 
 #include <gtest/gtest.h>
