@@ -4,3 +4,6 @@ goniocal_add_gtest(chessboard_detect_test chessboard SOURCES detect_test.cpp LIB
 goniocal_add_gtest(chessboard_reject_test chessboard SOURCES reject_test.cpp LIBS goniocal_chessboard)
 goniocal_add_gtest(chessboard_calibrate_test chessboard SOURCES calibrate_test.cpp LIBS goniocal_chessboard)
 goniocal_add_gtest(chessboard_plain_test chessboard SOURCES plain_test.cpp LIBS goniocal_chessboard)
+goniocal_add_gtest(chessboard_cli_test chessboard SOURCES cli_test.cpp
+  LIBS goniocal_chessboard nlohmann_json::nlohmann_json)
+add_dependencies(chessboard_cli_test goniocal)

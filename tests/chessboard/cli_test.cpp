@@ -1,0 +1,116 @@
+// The `goniocal` commands of the area, run as a real process: pattern, chessboard detect,
+// chessboard calibrate, and their answers to bad input.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <sstream>
+#include <sys/wait.h>
+
+#include "scenes.h"
+
+namespace goniocal::chessboard {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct CommandResult {
+  int code = -1;
+  std::string out;
+};
+
+CommandResult goniocal(const std::string& args) {
+  std::string cmd = std::string(GONIOCAL_BINARY_DIR) + "/host/cli/goniocal " + args + " 2>/dev/null";
+  CommandResult r;
+  FILE* p = popen(cmd.c_str(), "r");
+  if (!p) return r;
+  char buf[4096];
+  std::size_t n;
+  while ((n = fread(buf, 1, sizeof buf, p)) > 0) r.out.append(buf, n);
+  int status = pclose(p);
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+class Cli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir = fs::temp_directory_path() / ("goniocal_chessboard_cli_" + std::to_string(::getpid()));
+    fs::create_directories(dir);
+  }
+  void TearDown() override { fs::remove_all(dir); }
+  fs::path dir;
+};
+
+TEST_F(Cli, PatternWritesSvgJsonAndPdf) {
+  CommandResult r = goniocal("pattern -o " + (dir / "board.svg").string() + " --pdf");
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_TRUE(fs::exists(dir / "board.svg"));
+  EXPECT_TRUE(fs::exists(dir / "board.pdf"));
+  std::ifstream in(dir / "board.json");
+  auto j = nlohmann::json::parse(in);
+  EXPECT_EQ(j["corners"].size(), 20u);
+  EXPECT_EQ(goniocal("pattern -o " + (dir / "x.svg").string() + " --page B9").code, 2);
+  EXPECT_EQ(goniocal("pattern -o " + (dir / "x.svg").string() + " --square-mm 90 --page A4").code, 3);
+}
+
+TEST_F(Cli, DetectPrintsIdsAndNamesBadFiles) {
+  ImprovedBoard board;
+  RenderStyle style;
+  style.blur_sigma = 1.0, style.noise_sigma = 2.0;
+  testing::Scene scene = testing::render_improved(board, {900, 700}, 50, 123, 30, 40, style);
+  cv::imwrite((dir / "board.png").string(), scene.image);
+  std::ofstream(dir / "notes.png") << "not an image";
+  CommandResult r = goniocal("chessboard detect --json " + (dir / "board.png").string() + " " + (dir / "notes.png").string());
+  EXPECT_EQ(r.code, 3);  // one file was not an image
+  auto j = nlohmann::json::parse(r.out);
+  ASSERT_EQ(j.size(), 2u);
+  EXPECT_EQ(j[0]["status"], "ok");
+  ASSERT_EQ(j[0]["corners"].size(), 20u);
+  for (std::size_t i = 0; i < 20; ++i) {
+    EXPECT_EQ(j[0]["corners"][i]["id"], i);
+    cv::Point2d p(j[0]["corners"][i]["x"], j[0]["corners"][i]["y"]);
+    EXPECT_LT(cv::norm(p - scene.corners[i]), 0.1);
+  }
+  EXPECT_EQ(j[0]["bars"].size(), 4u);
+  EXPECT_TRUE(j[0]["origin"].contains("x"));
+  EXPECT_EQ(j[1]["status"], "error");
+  EXPECT_NE(j[1]["reason"].get<std::string>().find("notes.png"), std::string::npos);
+}
+
+TEST_F(Cli, CalibrateWritesTheSolverResultKeys) {
+  ImprovedBoard board;
+  PinholeCamera cam;
+  cam.fx = 700, cam.fy = 700, cam.cx = 399.5, cam.cy = 299.5, cam.k1 = -0.05;
+  RenderStyle style;
+  style.blur_sigma = 0.8, style.noise_sigma = 1, style.supersampling = 4;
+  const double poses[][6] = {{0.2, -0.1, 0.1, -150, -100, 900}, {-0.3, 0.2, 1.2, -120, -80, 950},
+                             {0.1, 0.4, 2.5, -160, -90, 1000},  {0.45, 0.0, -0.4, -140, -110, 850},
+                             {-0.2, -0.45, 3.0, -110, -60, 980}, {0.3, 0.3, -2.0, -170, -70, 1050}};
+  std::string files;
+  for (std::size_t i = 0; i < 6; ++i) {
+    const auto& p = poses[i];
+    auto view = std::make_shared<CameraView>(cam, cv::Vec3d(p[0], p[1], p[2]), cv::Vec3d(p[3], p[4], p[5]), 40.0);
+    cv::Mat image = render_scene({800, 600}, {SceneBoard{printed_shape(board), view, true}}, style);
+    fs::path f = dir / ("view" + std::to_string(i) + ".png");
+    cv::imwrite(f.string(), image);
+    files += " " + f.string();
+  }
+  fs::path result = dir / "RESULT.json";
+  CommandResult r = goniocal("chessboard calibrate" + files + " -o " + result.string() + " --export-opencv " +
+                   (dir / "cam.yaml").string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  std::ifstream in(result);
+  auto j = nlohmann::json::parse(in);
+  EXPECT_EQ(j["model"], "zhang");
+  EXPECT_NEAR(j["intrinsics"]["ax"].get<double>(), 700, 3);
+  EXPECT_TRUE(j.contains("residuals"));
+  EXPECT_TRUE(j.contains("rms_px"));
+  EXPECT_TRUE(fs::exists(dir / "cam.yaml"));
+}
+
+}  // namespace
+}  // namespace goniocal::chessboard
