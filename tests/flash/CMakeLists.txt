@@ -28,3 +28,11 @@ target_compile_definitions(flash_cli_test PRIVATE TINY_FIRMWARE_DIR="${tiny_dir}
   GONIOCAL_CLI="$<TARGET_FILE:goniocal>" GONIOCAL_STM32ROM="$<TARGET_FILE:goniocal-stm32rom>"
   STM32FLASH="${STM32FLASH}")
 add_dependencies(flash_cli_test goniocal goniocal-stm32rom)
+
+# The real rig firmware, cross-compiled by the host build, flashed as .elf, .bin and .hex.
+get_property(stm32_elf GLOBAL PROPERTY GONIOCAL_STM32F4_ELF)
+get_property(stm32_target GLOBAL PROPERTY GONIOCAL_STM32F4_TARGET)
+if(stm32_elf)
+  target_compile_definitions(flash_cli_test PRIVATE GONIOCAL_FIRMWARE_ELF="${stm32_elf}")
+  add_dependencies(flash_cli_test ${stm32_target})
+endif()

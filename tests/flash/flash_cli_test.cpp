@@ -133,6 +133,26 @@ TEST_F(FlashCli, Stm32flashAndOurFlasherAgreeOnTheChip) {
   EXPECT_EQ(read_file(back, ours.bytes.size() + 1), ours.bytes);
 }
 
+#ifdef GONIOCAL_FIRMWARE_ELF
+TEST_F(FlashCli, TheRealRigFirmwareInEachFormatLandsByteForByte) {
+  const std::filesystem::path elf = GONIOCAL_FIRMWARE_ELF;
+  const FirmwareImage reference = load_firmware_image(elf);
+  const FirmwareRecord record = check_image_fits_target(reference, TargetMemory{});
+  EXPECT_FALSE(record.firmware_version.empty());
+  for (const char* ext : {".elf", ".bin", ".hex"}) {
+    std::filesystem::path file = elf;
+    file.replace_extension(ext);
+    ASSERT_TRUE(std::filesystem::exists(file)) << file;
+    std::filesystem::remove(chip_);
+    start_rom();
+    auto r = flash(file, {"--json"});
+    ASSERT_EQ(r.exit_code, 0) << ext << ": " << r.err;
+    EXPECT_EQ(nlohmann::json::parse(r.out)["image_firmware_version"], record.firmware_version);
+    EXPECT_EQ(read_file(chip_, reference.bytes.size()), reference.bytes) << ext;
+  }
+}
+#endif
+
 TEST_F(FlashCli, AReadProtectedChipSaysSo) {
   start_rom({"--read-protected"});
   auto r = flash(image("fw.bin", with_record(tiny_)));
