@@ -54,6 +54,10 @@ std::vector<BarCandidate> find_bar_candidates(const cv::Mat& grey8) {
     if (hierarchy[i][3] >= 0) continue;  // a hole, not a black blob
     double area = cv::contourArea(contours[i]);
     if (area < kMinAreaPx) continue;
+    // A bar of a board that is wholly in the image never touches its border; strips of dark
+    // background cut by the border often look like bars and would steal a bar's partner.
+    cv::Rect box = cv::boundingRect(contours[i]);
+    if (box.x <= 0 || box.y <= 0 || box.x + box.width >= grey8.cols || box.y + box.height >= grey8.rows) continue;
     cv::RotatedRect rect = cv::minAreaRect(contours[i]);
     double w = rect.size.width, h = rect.size.height;
     double length = std::max(w, h), thickness = std::min(w, h);
