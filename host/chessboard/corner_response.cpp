@@ -16,7 +16,8 @@ namespace goniocal::chessboard {
 namespace {
 
 constexpr double kMinResponse = 6.0;   // grey levels: below this nothing is a corner
-constexpr double kMaxEntropyRatio = 0.45;
+constexpr double kMaxEntropyRatio = 0.6;
+constexpr int kMaxEntropyHalfWidth = 12;  // the symmetry shows near the centre; wider costs time
 constexpr std::size_t kMaxCandidates = 4000;
 constexpr double kMinInnerFraction = 0.3;
 
@@ -124,7 +125,7 @@ std::vector<CornerCandidate> find_corner_candidates(const cv::Mat& grey, cv::Rec
     int lx = static_cast<int>(c.position.x) - roi.x + reach, ly = static_cast<int>(c.position.y) - roi.y + reach;
     if (response(lx, ly, g, std::max(2, s / 3), unused) < kMinInnerFraction * c.score) continue;
     cv::Point p(static_cast<int>(c.position.x), static_cast<int>(c.position.y));
-    if (symmetric_cross_entropy_ratio(grey, p, g + s) > kMaxEntropyRatio) continue;
+    if (symmetric_cross_entropy_ratio(grey, p, std::min(g + s, kMaxEntropyHalfWidth)) > kMaxEntropyRatio) continue;
     kept.push_back(c);
   }
   return kept;
