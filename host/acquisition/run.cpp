@@ -18,6 +18,7 @@
 #include "calib/observations.h"
 #include "calib/result.h"
 #include "calib/rotary_solver.h"
+#include "calib/simulate.h"
 #include "camera/camera.h"
 #include "camera/exposure_control.h"
 #include "io/atomic_file.h"
@@ -28,6 +29,8 @@
 #include "report/report.h"
 #include "vision/spot.h"
 
+#include <opencv2/imgcodecs.hpp>
+
 namespace goniocal::acquisition {
 namespace {
 
@@ -37,6 +40,7 @@ using nlohmann::json;
 constexpr auto kMoveTimeout = 120s;    // a move across the whole range with settling
 constexpr auto kHomeTimeout = 600s;
 constexpr auto kFrameTimeout = 3s;     // trigger edge to complete frame on the host
+constexpr double kExpectedCentroidNoisePx = 0.06;  // the published experiment's residual RMS
 
 uint64_t now_ns() { return static_cast<uint64_t>(camera::host_time_ns()); }
 
@@ -131,6 +135,7 @@ class Session {
   gp_triggered_event await_trigger(uint32_t after_count, const PlannedPosition& position);
   camera::Frame await_frame();
   void recover(const std::string& what, int attempt);
+  void keep_frame(const PlannedPosition& position, const camera::Frame& frame);
   [[noreturn]] void stop_for_person(const std::string& what);
 
   int32_t to_counts(double deg, int axis) const {
@@ -400,7 +405,10 @@ Observation Session::measure(const PlannedPosition& position) {
       exposure_us_ = step.exposure_us;
       camera_->set_exposure(exposure_us_);
     }
-    if (k == 0) first_frame = std::move(shot.frame);
+    if (k == 0) {
+      if (plan_.keep_frames) keep_frame(position, shot.frame);
+      first_frame = std::move(shot.frame);
+    }
     spots.push_back(spot);
     triggers.push_back(shot.trigger);
   }
@@ -446,6 +454,18 @@ Observation Session::measure(const PlannedPosition& position) {
   o.size = spots.front().size;
   o.spot_flags = spots.front().flags;
   return o;
+}
+
+// frames/<index>.png: the ROI as the camera delivered it, named by its sensor offset so that
+// offline reprocessing (goniocal spot) can put the centre back on the sensor.
+void Session::keep_frame(const PlannedPosition& position, const camera::Frame& frame) {
+  std::vector<uint8_t> png;
+  if (!cv::imencode(".png", frame.image, png)) throw Error(ErrorKind::io, "cannot encode the frame of position " + std::to_string(position.index));
+  const auto dir = options_.directory / "frames";
+  std::filesystem::create_directories(dir);
+  char name[96];
+  std::snprintf(name, sizeof name, "%05d_x%d_y%d.png", position.index, roi_.x, roi_.y);
+  io::write_file_atomically(dir / name, std::string_view(reinterpret_cast<const char*>(png.data()), png.size()));
 }
 
 // Between attempts: a lost link is reopened by RigLink itself; a lost camera is reopened here,
@@ -671,6 +691,30 @@ std::string describe_plan(const Plan& plan) {
     seconds += 2.0 + step * 1.0 + 0.05 * plan.exposures_per_position;
   }
   out << "  estimated duration on a real table: " << io::format_duration(seconds) << "\n";
+
+  // The calibration this plan can give: the same grid and LEDs simulated with the nominal camera
+  // at the published experiment's centroid noise, solved as the run will be.
+  try {
+    calib::SimulationConfig sim;
+    sim.camera = {plan.image_width, plan.image_height, plan.pixel_pitch_um, plan.focal_mm};
+    sim.intrinsics = model::nominal_intrinsics(plan.image_width, plan.image_height, plan.pixel_pitch_um, plan.focal_mm);
+    sim.psi = {plan.psi.from_deg, plan.psi.to_deg, plan.psi.step_deg};
+    sim.phi = {plan.phi.from_deg, plan.phi.to_deg, plan.phi.step_deg};
+    sim.noise_px = kExpectedCentroidNoisePx / std::sqrt(static_cast<double>(plan.exposures_per_position));
+    std::vector<double> distances;
+    for (const Pass& p : plan.passes) distances.push_back(p.distance_m);
+    sim.points = calib::points_at_distances(distances);
+    const calib::Simulation simulated = calib::simulate(sim);
+    calib::ObservationSet set{"plan", simulated.observations};
+    calib::SolveOptions solve;
+    const calib::CalibrationResult r = calib::solve_rotary(set, sim.camera, solve);
+    out << fmt("  expected uncertainty at %.3f px centroid noise: ax %.3f px, ay %.3f px, u0 %.3f px, v0 %.3f px, "
+               "k1 %.2g; angular error %.2f arcsec\n",
+               sim.noise_px, r.std[model::ax], r.std[model::ay], r.std[model::u0], r.std[model::v0], r.std[model::k1],
+               r.predicted_angular_error_arcsec);
+  } catch (const Error& e) {
+    out << "  expected uncertainty: this plan cannot determine the camera model: " << e.what() << "\n";
+  }
   return out.str();
 }
 

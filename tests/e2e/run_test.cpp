@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <nlohmann/json.hpp>
 
@@ -31,7 +32,10 @@ TEST(RunEndToEnd, AGridIsMeasuredSolvedAndMatchesTheGroundTruth) {
   TempDir dir;
   testing::EmulatedRigProcess rig(dir);
   const std::string run_dir = (dir / "run").string();
-  auto r = run_command(with(rig.run_args(run_dir), kGrid), 600s);
+  std::ofstream(dir / "plan.json") << R"({"psi": {"from_deg": -10, "to_deg": 10, "step_deg": 2},
+                                         "phi": {"from_deg": -10, "to_deg": 10, "step_deg": 2},
+                                         "keep_frames": true})";
+  auto r = run_command(with(rig.run_args(run_dir), {(dir / "plan.json").string()}), 600s);
   ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
 
   const calib::CalibrationResult ours = calib::read_result_json(dir / "run" / "RESULT.json");
@@ -64,6 +68,24 @@ TEST(RunEndToEnd, AGridIsMeasuredSolvedAndMatchesTheGroundTruth) {
     any_difference |= o.psi_deg != o.commanded_psi_deg;
   }
   EXPECT_TRUE(any_difference) << "every latched angle equals its command: commanded angles were journaled";
+  // Kept frames reproduce the journaled centre offline.
+  size_t frames = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(dir / "run" / "frames")) frames += entry.is_regular_file();
+  EXPECT_EQ(frames, journal.observations.size());
+  const auto& last = journal.observations.back();
+  std::filesystem::path kept;
+  for (const auto& entry : std::filesystem::directory_iterator(dir / "run" / "frames")) {
+    if (entry.path().filename().string().rfind(std::to_string(100000 + last.index).substr(1), 0) == 0) kept = entry.path();
+  }
+  ASSERT_FALSE(kept.empty());
+  int x0 = 0, y0 = 0;
+  ASSERT_EQ(std::sscanf(kept.filename().c_str(), "%*d_x%d_y%d.png", &x0, &y0), 2) << kept;
+  auto spot = run_command({GONIOCAL_CLI, "spot", kept.string(), "--json"}, 60s);
+  ASSERT_EQ(spot.exit_code, 0) << spot.err;
+  const auto measured = nlohmann::json::parse(spot.out)[0];
+  EXPECT_NEAR(measured["u"].get<double>() + x0, last.u, 1e-6);
+  EXPECT_NEAR(measured["v"].get<double>() + y0, last.v, 1e-6);
+
   for (const char* file : {"RESULT-paper.json", "camera.yaml", "camera.cameramodel", "observations.csv",
                            "report/report.md", "plan.json", "rig.json", "camera.json"}) {
     EXPECT_TRUE(std::filesystem::exists(dir / "run" / file)) << file;
@@ -75,6 +97,7 @@ TEST(RunEndToEnd, ADryRunPrintsThePlanAndMovesNothing) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("639 positions (625 grid, 14 zero revisits)"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("estimated duration"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("expected uncertainty at 0.060 px centroid noise: ax 0.1"), std::string::npos) << r.out;
 }
 
 TEST(RunEndToEnd, ARigFaultStopsTheRunWithInstructionsAndKeepsTheJournal) {
