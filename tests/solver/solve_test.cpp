@@ -186,7 +186,8 @@ TEST(Compare, ProjectionsAgreeWithTheTruthAndSeeADistortionChange) {
 }
 
 TEST(Result, JsonRoundTripsEveryField) {
-  const SimulationConfig config = three_distances();
+  SimulationConfig config = three_distances();
+  config.psi = config.phi = AngleGrid{-12, 12, 2};
   const Simulation sim = simulate(config);
   CalibrationResult r = solve_rotary(ObservationSet{"sim", sim.observations}, config.camera, full_options(config, 0.005));
   const CalibrationResult back = result_from_json(result_to_json(r), "memory");

@@ -12,9 +12,9 @@ namespace goniocal::calib {
 namespace {
 
 TEST(Uncertainty, ReportedSigmasMatchTheMonteCarloScatter) {
-  constexpr int kTrials = 150;
+  constexpr int kTrials = 240;  // the scatter is then known to about 5%, so 20% is 4 sigma; seeded
   SimulationConfig config;
-  config.psi = config.phi = AngleGrid{-12, 12, 3};  // 81 positions keep the test fast
+  config.psi = config.phi = AngleGrid{-12, 12, 4};  // 49 positions keep many trials fast
   config.noise_px = 0.1;
   const int params[] = {model::ax, model::ay, model::u0, model::v0, model::k1, model::k2,
                         model::k3, model::p1, model::p2, model::b2};
