@@ -23,6 +23,8 @@
 #include <random>
 #include <string>
 #include <vector>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include "chessboard/detect.h"
 #include "chessboard/render.h"
@@ -97,6 +99,48 @@ SceneBoard clutter_board(std::mt19937& rng, cv::Size size) {
   return {printed_shape(texture), std::make_shared<HomographyView>(h), false};
 }
 
+// Runs `detect` in a child process so that a detector that does not return (OpenCV's classic
+// detector can search a cluttered frame for minutes) is stopped after `seconds`.
+// Returns false on timeout; the corners come back through a pipe.
+bool run_with_timeout(const std::function<bool(std::vector<cv::Point2f>&)>& detect, double seconds,
+                      std::vector<cv::Point2f>& corners, bool& timed_out) {
+  int fd[2];
+  if (pipe(fd) != 0) return false;
+  pid_t pid = fork();
+  if (pid == 0) {
+    close(fd[0]);
+    std::vector<cv::Point2f> found;
+    bool ok = detect(found);
+    int n = ok ? static_cast<int>(found.size()) : 0;
+    if (write(fd[1], &n, sizeof n) < 0) _exit(1);
+    if (n > 0 && write(fd[1], found.data(), sizeof(cv::Point2f) * found.size()) < 0) _exit(1);
+    _exit(0);
+  }
+  close(fd[1]);
+  auto t0 = std::chrono::steady_clock::now();
+  timed_out = false;
+  int status = 0;
+  while (waitpid(pid, &status, WNOHANG) == 0) {
+    if (elapsed_ms(t0) > seconds * 1000) {
+      kill(pid, SIGKILL);
+      waitpid(pid, &status, 0);
+      timed_out = true;
+      close(fd[0]);
+      return false;
+    }
+    usleep(2000);
+  }
+  int n = 0;
+  bool ok = read(fd[0], &n, sizeof n) == sizeof n && n > 0;
+  if (ok) {
+    corners.resize(static_cast<std::size_t>(n));
+    ok = read(fd[0], corners.data(), sizeof(cv::Point2f) * corners.size()) ==
+         static_cast<ssize_t>(sizeof(cv::Point2f) * corners.size());
+  }
+  close(fd[0]);
+  return ok;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -139,9 +183,14 @@ int main(int argc, char** argv) {
   std::vector<std::string> detectors = {"goniocal edge-model", "goniocal Förstner", "OpenCV classic + cornerSubPix",
                                         "OpenCV SB", "OpenCV SB EXHAUSTIVE|ACCURACY", "mrgingham (5x5 board)"};
   std::map<std::string, std::map<std::string, Stats>> table;
+  std::map<std::string, int> classic_timeouts;
+  constexpr double kClassicTimeoutSeconds = 20.0;
   std::filesystem::path tmp = keep.empty() ? std::filesystem::temp_directory_path() / "goniocal_chessboard_bench" : std::filesystem::path(keep);
   std::filesystem::create_directories(tmp);
 
+  std::printf("| condition | detector | detected | order as printed | false pos. | RMS px | p95 px | max px | >0.5 px | median ms |\n");
+  std::printf("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n");
+  std::fflush(stdout);
   for (std::size_t ci = 0; ci < conditions.size(); ++ci) {
     const Condition& cond = conditions[ci];
     std::mt19937 rng(static_cast<unsigned>(1000 + ci));
@@ -208,9 +257,14 @@ int main(int argc, char** argv) {
       };
       const cv::Size pattern(plain.inner_cols, plain.inner_rows);
       opencv(detectors[2], [&](std::vector<cv::Point2f>& c) {
-        bool ok = cv::findChessboardCorners(f.plain, pattern, c,
-                                            cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE | cv::CALIB_CB_FAST_CHECK);
-        if (ok) cv::cornerSubPix(f.plain, c, {11, 11}, {-1, -1}, {cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 50, 1e-4});
+        bool timed_out = false;
+        bool ok = run_with_timeout([&](std::vector<cv::Point2f>& out) {
+          bool found = cv::findChessboardCorners(f.plain, pattern, out,
+                                                 cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE | cv::CALIB_CB_FAST_CHECK);
+          if (found) cv::cornerSubPix(f.plain, out, {11, 11}, {-1, -1}, {cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 50, 1e-4});
+          return found;
+        }, kClassicTimeoutSeconds, c, timed_out);
+        if (timed_out) ++classic_timeouts[cond.name];
         return ok;
       });
       opencv(detectors[3], [&](std::vector<cv::Point2f>& c) { return cv::findChessboardCornersSB(f.plain, pattern, c, 0); });
@@ -243,11 +297,7 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "\r%s: %d/%d   ", cond.name.c_str(), k + 1, images);
     }
     std::fprintf(stderr, "\n");
-  }
-
-  std::printf("| condition | detector | detected | order as printed | false pos. | RMS px | p95 px | max px | >0.5 px | median ms |\n");
-  std::printf("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n");
-  for (const Condition& cond : conditions) {
+  {
     for (const std::string& d : detectors) {
       auto it = table[cond.name].find(d);
       if (it == table[cond.name].end()) continue;
@@ -266,5 +316,9 @@ int main(int argc, char** argv) {
       }
     }
   }
+    if (classic_timeouts[cond.name] > 0) std::printf("| %s | (classic detector stopped after %.0f s on %d frames; counted as not found, time = the limit) | | | | | | | | |\n", cond.name.c_str(), kClassicTimeoutSeconds, classic_timeouts[cond.name]);
+    std::fflush(stdout);
+  }
+
   return 0;
 }
