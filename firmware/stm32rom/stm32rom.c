@@ -1,7 +1,11 @@
 /* The STM32F405 system-memory bootloader, modelled byte by byte (ST AN3155, USART variant). */
+#define _POSIX_C_SOURCE 200809L
 #include "stm32rom.h"
 
+#include <errno.h>
+#include <stdio.h>
 #include <string.h>
+#include <unistd.h>
 
 /* Option byte offsets within STM32ROM_OPTION_BASE (RM0090, "Option bytes organization"). */
 enum { OPT_USER = 0, OPT_RDP = 1, OPT_NWRP_LOW = 8, OPT_NWRP_HIGH = 9 };
@@ -421,3 +425,40 @@ enum stm32rom_exit stm32rom_receive(struct stm32rom* rom, const uint8_t* bytes, 
 }
 
 uint32_t stm32rom_exit_address(const struct stm32rom* rom) { return rom->exit_address; }
+
+int stm32rom_load_image(struct stm32rom* rom, const char* path) {
+  FILE* f = fopen(path, "rb");
+  if (!f) return -1;
+  size_t got = fread(rom->flash, 1, sizeof rom->flash, f);
+  got += fread(rom->option_bytes, 1, sizeof rom->option_bytes, f);
+  const int extra = fgetc(f);
+  fclose(f);
+  if (got != sizeof rom->flash + sizeof rom->option_bytes || extra != EOF) {
+    errno = EINVAL;
+    return -1;
+  }
+  rom->flash_dirty = false;
+  return 0;
+}
+
+int stm32rom_save_image(struct stm32rom* rom, const char* path) {
+  char temp[4096];
+  if (snprintf(temp, sizeof temp, "%s.tmp", path) >= (int)sizeof temp) {
+    errno = ENAMETOOLONG;
+    return -1;
+  }
+  FILE* f = fopen(temp, "wb");
+  if (!f) return -1;
+  int ok = fwrite(rom->flash, 1, sizeof rom->flash, f) == sizeof rom->flash &&
+           fwrite(rom->option_bytes, 1, sizeof rom->option_bytes, f) == sizeof rom->option_bytes &&
+           fflush(f) == 0 && fsync(fileno(f)) == 0;
+  if (fclose(f) != 0) ok = 0;
+  if (!ok || rename(temp, path) != 0) {
+    const int err = errno;
+    unlink(temp);
+    errno = err;
+    return -1;
+  }
+  rom->flash_dirty = false;
+  return 0;
+}

@@ -48,27 +48,11 @@ static void transmit(void* user, const uint8_t* bytes, size_t length) {
 }
 
 static void load_image(const char* path) {
-  FILE* f = fopen(path, "rb");
-  if (!f) {
-    if (errno == ENOENT) return; /* a new, erased chip */
-    die("cannot open flash image", path);
-  }
-  size_t got = fread(rom.flash, 1, sizeof rom.flash, f);
-  got += fread(rom.option_bytes, 1, sizeof rom.option_bytes, f);
-  fclose(f);
-  if (got != sizeof rom.flash + sizeof rom.option_bytes) die("flash image has the wrong size", path);
+  if (stm32rom_load_image(&rom, path) != 0 && errno != ENOENT) die("cannot load flash image", path);
 }
 
 static void save_image(const char* path) {
-  char temp[4096];
-  if (snprintf(temp, sizeof temp, "%s.tmp", path) >= (int)sizeof temp) die("path too long", path);
-  FILE* f = fopen(temp, "wb");
-  if (!f) die("cannot write flash image", temp);
-  int ok = fwrite(rom.flash, 1, sizeof rom.flash, f) == sizeof rom.flash &&
-           fwrite(rom.option_bytes, 1, sizeof rom.option_bytes, f) == sizeof rom.option_bytes &&
-           fflush(f) == 0 && fsync(fileno(f)) == 0;
-  if (fclose(f) != 0 || !ok || rename(temp, path) != 0) die("cannot write flash image", path);
-  rom.flash_dirty = false;
+  if (stm32rom_save_image(&rom, path) != 0) die("cannot write flash image", path);
 }
 
 static int open_pty(char* name, size_t name_size, int* slave) {

@@ -102,8 +102,9 @@ void run_flash(const FlashCommandOptions& o) {
       if (o.json_output) return;
       if (stage != p.stage) {
         stage = std::string(p.stage);
-        if (bar) bar->restart(stage, p.total);
-        else bar = std::make_unique<io::Progress>(stage, p.total, stage == "erase" ? "sectors" : "bytes");
+        const std::string unit = stage == "erase" ? "sectors" : "bytes";
+        if (bar) bar->restart(stage, p.total, unit);
+        else bar = std::make_unique<io::Progress>(stage, p.total, unit);
       }
       bar->update(p.done);
     };

@@ -23,9 +23,10 @@ Progress::Progress(std::string label, size_t total, std::string unit, std::FILE*
 
 Progress::~Progress() { finish(); }
 
-void Progress::restart(std::string label, size_t total) {
+void Progress::restart(std::string label, size_t total, std::string unit) {
   finish();
   label_ = std::move(label);
+  if (!unit.empty()) unit_ = std::move(unit);
   total_ = total;
   done_ = 0;
   finished_ = false;

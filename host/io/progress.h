@@ -15,8 +15,9 @@ class Progress {
   ~Progress();
 
   void update(size_t done);
-  // A new stage with its own total ("erase", "write", "verify"), keeping the output tidy.
-  void restart(std::string label, size_t total);
+  // A new stage with its own total and unit ("erase" sectors, "write" bytes), keeping the
+  // output tidy; an empty unit keeps the current one.
+  void restart(std::string label, size_t total, std::string unit = "");
   void finish();
 
  private:

@@ -35,4 +35,10 @@ get_property(stm32_target GLOBAL PROPERTY GONIOCAL_STM32F4_TARGET)
 if(stm32_elf)
   target_compile_definitions(flash_cli_test PRIVATE GONIOCAL_FIRMWARE_ELF="${stm32_elf}")
   add_dependencies(flash_cli_test ${stm32_target})
+  goniocal_add_gtest(flash_emulator_test flash SOURCES flash_emulator_test.cpp
+    LIBS goniocal_flash goniocal_test_support nlohmann_json::nlohmann_json TIMEOUT 300)
+  target_compile_definitions(flash_emulator_test PRIVATE GONIOCAL_FIRMWARE_ELF="${stm32_elf}"
+    GONIOCAL_CLI="$<TARGET_FILE:goniocal>" GONIOCAL_EMULATOR="$<TARGET_FILE:goniocal-emulator>"
+    STM32FLASH="${STM32FLASH}")
+  add_dependencies(flash_emulator_test ${stm32_target} goniocal goniocal-emulator)
 endif()

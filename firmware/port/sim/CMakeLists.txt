@@ -9,9 +9,11 @@ goniocal_warnings(goniocal_fw_sim)
 
 # The emulator as a library (embeddable: the unattended run attaches a virtual camera to its
 # trigger hook) and as the goniocal-emulator program.
-add_library(goniocal_emulator STATIC emulator.cpp emulator_cli.cpp plant_config.cpp)
-target_include_directories(goniocal_emulator PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(goniocal_emulator PUBLIC goniocal_fw_sim PRIVATE nlohmann_json::nlohmann_json)
+add_library(goniocal_emulator STATIC emulator.cpp emulator_cli.cpp plant_config.cpp flashed_chip.cpp)
+target_include_directories(goniocal_emulator PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
+  PRIVATE ${PROJECT_SOURCE_DIR}/firmware/port/stm32f4)  # build_info.h: the image's version record
+target_link_libraries(goniocal_emulator PUBLIC goniocal_fw_sim PRIVATE goniocal_stm32rom goniocal_protocol
+  nlohmann_json::nlohmann_json)
 goniocal_warnings(goniocal_emulator)
 
 add_executable(goniocal-emulator emulator_main.cpp)

@@ -1,5 +1,6 @@
 // The emulator's run loop: serial transports, paced virtual clock, ground truth, injection.
 #include "emulator.h"
+#include "flashed_chip.h"
 
 #include <fcntl.h>
 #include <poll.h>
@@ -73,6 +74,32 @@ struct Emulator::Impl {
   double drop_probability = 0, corrupt_probability = 0;
   double disconnected_until = 0;  // real seconds
   std::atomic<uint64_t> now_ticks{0};
+  std::unique_ptr<FlashedChip> chip;  // with options.flash_path: the ROM bootloader and flash
+  bool halted = false;                // GO found nothing bootable: the MCU hangs, silent
+  std::string flashed_version, flashed_build;
+
+  bool firmware_running() const { return !halted && !(chip && chip->in_bootloader()); }
+
+  // A reset that runs the flash: the image's record names the firmware IDENTIFY reports.
+  void boot_from_flash(rig_reset_cause cause) {
+    const auto fw = chip->firmware();
+    if (!fw) {
+      halted = true;
+      std::fprintf(stderr, "goniocal-emulator: the flash holds %s: the MCU does not run it "
+                   "(enter the bootloader with the control command 'reset bootloader')\n",
+                   chip->problem().c_str());
+      return;
+    }
+    halted = false;
+    if (!fw->version.empty()) {
+      flashed_version = fw->version;
+      flashed_build = fw->build_id;
+      board.info.firmware_version = flashed_version.c_str();
+      board.info.build_id = flashed_build.c_str();
+    }
+    board.reset_cause = cause;
+    rig_firmware_init(&board.port);
+  }
 
   bool link_down() const { return real_seconds() < disconnected_until; }
 
@@ -180,6 +207,16 @@ struct Emulator::Impl {
 
   void feed_firmware(const uint8_t* data, size_t len) {
     if (link_down()) return;
+    if (chip && chip->in_bootloader()) {
+      std::vector<uint8_t> bytes;
+      for (size_t i = 0; i < len; ++i) {
+        uint8_t byte = data[i];
+        if (mangle(byte)) bytes.push_back(byte);
+      }
+      if (chip->receive(bytes.data(), bytes.size())) boot_from_flash(RIG_RESET_SOFTWARE);
+      return;
+    }
+    if (halted) return;  // a hung MCU hears nothing
     for (size_t i = 0; i < len; ++i) {
       uint8_t byte = data[i];
       if (mangle(byte)) rig_isr_serial_rx(byte);
@@ -276,7 +313,7 @@ struct Emulator::Impl {
     const std::string usage = "error: unknown command '" + line +
         "' (estop on|off, driver-fault AXIS on|off, stall AXIS on|off, encoder-dropout AXIS "
         "on|off, exposure never|normal, link-drop P, link-corrupt P, disconnect MS, "
-        "reset [power-on|watchdog|pin], status, quit)";
+        "reset [power-on|watchdog|pin|bootloader], status, quit)";
     if (verb == "estop" && parse_on_off(a) >= 0) {
       sim_board_set_estop(&board, parse_on_off(a) == 1);
     } else if ((verb == "driver-fault" || verb == "stall" || verb == "encoder-dropout") &&
@@ -298,12 +335,20 @@ struct Emulator::Impl {
       const double ms = std::strtod(a.c_str(), &end);
       if (a.empty() || *end != '\0' || ms < 0) return "error: disconnect needs milliseconds";
       disconnected_until = real_seconds() + ms / 1000.0;
+    } else if (verb == "reset" && a == "bootloader") {
+      if (!chip) return "error: reset bootloader needs the emulator started with --flash FILE";
+      chip->enter_bootloader();
     } else if (verb == "reset") {
-      board.reset_cause = a == "watchdog" ? RIG_RESET_WATCHDOG
-                          : a == "pin"    ? RIG_RESET_PIN
-                                          : RIG_RESET_POWER_ON;
+      const rig_reset_cause cause = a == "watchdog" ? RIG_RESET_WATCHDOG
+                                    : a == "pin"    ? RIG_RESET_PIN
+                                                    : RIG_RESET_POWER_ON;
       if (!a.empty() && a != "watchdog" && a != "pin" && a != "power-on") return usage;
-      rig_firmware_init(&board.port);
+      if (chip) {
+        boot_from_flash(cause);
+      } else {
+        board.reset_cause = cause;
+        rig_firmware_init(&board.port);
+      }
     } else if (verb == "status") {
       return "ok " + status_json();
     } else if (verb == "quit") {
@@ -335,7 +380,7 @@ struct Emulator::Impl {
   void advance(uint64_t ticks) {
     for (uint64_t t = 0; t < ticks; t += kTicksPerStepTick) {
       sim_board_tick(&board);
-      if (board.now % kPollEveryTicks == 0) rig_firmware_poll();
+      if (board.now % kPollEveryTicks == 0 && firmware_running()) rig_firmware_poll();
     }
     now_ticks = board.now;
   }
@@ -417,7 +462,17 @@ Emulator::Emulator(const EmulatorOptions& options) : impl_(std::make_unique<Impl
   if (options.open_pty) m.open_pty();
   if (options.tcp_port >= 0) m.open_tcp(options.tcp_port);
   if (!options.control_path.empty()) m.open_control(options.control_path);
-  rig_firmware_init(&m.board.port);
+  if (!options.flash_path.empty()) {
+    m.chip = std::make_unique<FlashedChip>(options.flash_path,
+                                           [&m](const uint8_t* bytes, size_t length) { m.serial_out(bytes, length); });
+    m.board.port.enter_bootloader = [](void* ctx) {
+      static_cast<Impl*>(static_cast<sim_board*>(ctx)->serial_user)->chip->enter_bootloader();
+    };
+    if (options.start_in_bootloader) m.chip->enter_bootloader();
+    m.boot_from_flash(options.reset_cause);
+  } else {
+    rig_firmware_init(&m.board.port);
+  }
 }
 
 Emulator::~Emulator() {

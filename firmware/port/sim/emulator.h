@@ -33,6 +33,11 @@ struct EmulatorOptions {
   double speed = 20.0;
   rig_reset_cause reset_cause = RIG_RESET_POWER_ON;
   uint64_t seed = 1;                 // for the link fault injection's random numbers
+  // The MCU's flash as a file (1 MiB + option bytes). With it, ENTER_BOOTLOADER jumps to the
+  // modelled ROM bootloader (AN3155 on the same serial port), and GO boots what was flashed:
+  // IDENTIFY then reports that image's version record. "" = no bootloader.
+  std::string flash_path;
+  bool start_in_bootloader = false;  // BOOT0 held high at power-up
   EmulatorOptions();
 };
 

@@ -3,6 +3,9 @@
 //   goniocal-emulator [--plant FILE] [--no-pty] [--tcp PORT] [--control SOCKET]
 //                     [--ground-truth FILE] [--speed X|max] [--reset-cause watchdog]
 //                     [--seed N] [--inject CMD]... [--inject-at SECONDS CMD]...
+//                     [--flash FILE [--boot-rom]]
+// --flash gives the MCU a flash (a file): ENTER_BOOTLOADER then jumps to the modelled STM32 ROM
+// bootloader on the same port, and GO boots what was flashed (IDENTIFY reports its record).
 //
 // Prints one line per endpoint on stdout, then "ready":
 //   pty /dev/pts/N
@@ -12,7 +15,7 @@
 // Injection commands (--inject, --inject-at, or lines on the control socket, each answered
 // "ok ..." or "error ..."): estop on|off; driver-fault AXIS on|off; stall AXIS on|off;
 // encoder-dropout AXIS on|off; exposure never|normal; link-drop P; link-corrupt P;
-// disconnect MS; reset [power-on|watchdog|pin]; status; quit. AXIS is psi|phi|0|1.
+// disconnect MS; reset [power-on|watchdog|pin|bootloader]; status; quit. AXIS is psi|phi|0|1.
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
@@ -38,7 +41,8 @@ void on_signal(int) {
                "goniocal-emulator: %s\n"
                "usage: goniocal-emulator [--plant FILE] [--no-pty] [--tcp PORT] [--control SOCKET]\n"
                "         [--ground-truth FILE] [--speed X|max] [--reset-cause watchdog|pin|power-on]\n"
-               "         [--seed N] [--inject CMD]... [--inject-at SECONDS CMD]...\n",
+               "         [--seed N] [--inject CMD]... [--inject-at SECONDS CMD]...\n"
+               "         [--flash FILE [--boot-rom]]\n",
                why.c_str());
   std::exit(exit_code);
 }
@@ -69,6 +73,8 @@ int emulator_main(int argc, char** argv) {
     else if (arg == "--tcp") options.tcp_port = static_cast<int>(parse_number(arg, value()));
     else if (arg == "--control") options.control_path = value();
     else if (arg == "--ground-truth") options.ground_truth_path = value();
+    else if (arg == "--flash") options.flash_path = value();
+    else if (arg == "--boot-rom") options.start_in_bootloader = true;
     else if (arg == "--speed") {
       const std::string v = value();
       options.speed = v == "max" ? 0.0 : parse_number(arg, v.c_str());
