@@ -80,11 +80,7 @@ void run_flash(const FlashCommandOptions& o) {
               {"image_bytes", image.bytes.size()}};
 
   if (o.entry == "protocol") out["before"] = enter_through_protocol(o);
-  if (o.entry == "lines") {
-    throw Error(ErrorKind::usage,
-                "--entry lines needs modem-control lines, which this build's transport does not drive yet; "
-                "enter the bootloader with --entry protocol, or by BOOT0 + reset and --entry none");
-  }
+  const flash::EntrySequence lines = flash::parse_entry_sequence(o.lines);
 
   transport::SerialSettings serial;
   serial.baud = o.rig.baud;
@@ -94,6 +90,7 @@ void run_flash(const FlashCommandOptions& o) {
   flash::FlashReport report;
   {
     auto line = transport::open_transport(o.rig.port, serial);
+    if (o.entry == "lines") flash::play_sequence(*line, lines.enter);  // BOOT0 high, pulse NRST
     flash::Bootloader bootloader(*line);
     std::unique_ptr<io::Progress> bar;
     std::string stage;
@@ -109,6 +106,7 @@ void run_flash(const FlashCommandOptions& o) {
       bar->update(p.done);
     };
     report = flash::flash_image(bootloader, image, options);
+    if (o.entry == "lines" && !o.no_start) flash::play_sequence(*line, lines.exit);  // BOOT0 low, reset
   }
   json sectors = json::array();
   for (uint16_t s : report.sectors_erased) sectors.push_back(s);
@@ -150,6 +148,8 @@ void add_flash_commands(CLI::App& app, int& exit_code) {
     if (!o->lines.empty()) {
       flash::parse_entry_sequence(o->lines);  // a bad sequence is a usage error before anything happens
       o->entry = "lines";
+    } else if (o->entry == "lines") {
+      throw Error(ErrorKind::usage, "--entry lines needs --lines SEQUENCE (e.g. '-rts&dtr,rts:rts')");
     }
     run_flash(*o);
     exit_code = 0;

@@ -1,6 +1,7 @@
 #include "flash/entry_sequence.h"
 
 #include <sstream>
+#include <thread>
 
 #include "io/error.h"
 
@@ -51,6 +52,14 @@ EntrySequence parse_entry_sequence(const std::string& text) {
   sequence.enter = parse_steps(text.substr(0, colon), text);
   if (colon != std::string::npos) sequence.exit = parse_steps(text.substr(colon + 1), text);
   return sequence;
+}
+
+void play_sequence(transport::Transport& line, const std::vector<LineLevels>& steps, std::chrono::milliseconds hold) {
+  auto level = [](int l) { return l < 0 ? std::optional<bool>() : std::optional<bool>(l == 1); };
+  for (const LineLevels& step : steps) {
+    line.set_control_lines(level(step.dtr), level(step.rts));
+    std::this_thread::sleep_for(hold);
+  }
 }
 
 }  // namespace goniocal::flash

@@ -5,8 +5,11 @@
 // waits 100 ms; the part after ':' is played to leave the bootloader (run the firmware).
 #pragma once
 
+#include <chrono>
 #include <string>
 #include <vector>
+
+#include "transport/transport.h"
 
 namespace goniocal::flash {
 
@@ -22,5 +25,10 @@ struct EntrySequence {
 
 // Throws Error(usage) naming the step it cannot read.
 EntrySequence parse_entry_sequence(const std::string& text);
+
+// Sets each step's lines, then waits `hold` (stm32flash waits 100 ms) so the MCU sees the levels.
+// Throws Error(device) for a port without modem-control lines.
+void play_sequence(transport::Transport& line, const std::vector<LineLevels>& steps,
+                   std::chrono::milliseconds hold = std::chrono::milliseconds(100));
 
 }  // namespace goniocal::flash

@@ -29,6 +29,10 @@ std::unique_ptr<Transport> open_tcp_url(const std::string& name) {
 
 }  // namespace
 
+void Transport::set_control_lines(std::optional<bool>, std::optional<bool>) {
+  throw Error(ErrorKind::device, description() + " has no modem-control lines (DTR/RTS) to drive");
+}
+
 std::unique_ptr<Transport> open_transport(const std::string& name, const SerialSettings& settings) {
   if (name.empty()) throw Error(ErrorKind::usage, "empty port name");
   if (name.starts_with(tcp_prefix)) return open_tcp_url(name);

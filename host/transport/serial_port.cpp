@@ -22,6 +22,8 @@ std::string last_error() {
   return text;
 }
 
+void check(sp_return result, const std::string& path, const char* what);
+
 class SerialPortTransport final : public Transport {
  public:
   SerialPortTransport(sp_port* port, std::string path) : port_(port), path_(std::move(path)) {}
@@ -58,6 +60,11 @@ class SerialPortTransport final : public Transport {
   }
 
   std::string description() const override { return "serial " + path_; }
+
+  void set_control_lines(std::optional<bool> dtr, std::optional<bool> rts) override {
+    if (dtr) check(sp_set_dtr(port_, *dtr ? SP_DTR_ON : SP_DTR_OFF), path_, "DTR");
+    if (rts) check(sp_set_rts(port_, *rts ? SP_RTS_ON : SP_RTS_OFF), path_, "RTS");
+  }
 
  private:
   sp_port* port_;

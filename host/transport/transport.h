@@ -38,6 +38,9 @@ class Transport {
   virtual size_t read(std::span<uint8_t> buffer, std::chrono::milliseconds timeout) = 0;
   // "serial /dev/ttyUSB0", "pty /dev/pts/3", "tcp 127.0.0.1:4000": for messages.
   virtual std::string description() const = 0;
+  // Drives the modem-control outputs (USB-serial adapters wire them to BOOT0 and NRST); an
+  // absent value leaves that line alone. Throws Error(device) where there are none (pty, TCP).
+  virtual void set_control_lines(std::optional<bool> dtr, std::optional<bool> rts);
 };
 
 // Opens `name`:

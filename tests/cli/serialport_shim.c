@@ -90,12 +90,24 @@ int ioctl(int fd, unsigned long request, ...) {
   va_end(args);
   int result = real_ioctl(fd, request, arg);
   if (result == 0 || (errno != ENOTTY && errno != EINVAL) || shim_port() == NULL) return result;
-  /* ptys have no modem lines: report DSR/CTS/CD up and accept changes. */
+  /* ptys have no modem lines: report DSR/CTS/CD up, keep DTR/RTS as set, and, with
+   * GONIOCAL_SHIM_LINES_LOG=FILE, log every change as "dtr=D rts=R" so tests can check the
+   * sequence a program drives (e.g. BOOT0/NRST for the STM32 bootloader). */
+  static int lines = 0;
   switch (request) {
-    case TIOCMGET: *(int*)arg = TIOCM_DSR | TIOCM_CTS | TIOCM_CD; return 0;
-    case TIOCMSET:
-    case TIOCMBIS:
-    case TIOCMBIC: return 0;
+    case TIOCMGET: *(int*)arg = lines | TIOCM_DSR | TIOCM_CTS | TIOCM_CD; return 0;
+    case TIOCMSET: lines = *(int*)arg & (TIOCM_DTR | TIOCM_RTS); break;
+    case TIOCMBIS: lines |= *(int*)arg & (TIOCM_DTR | TIOCM_RTS); break;
+    case TIOCMBIC: lines &= ~(*(int*)arg & (TIOCM_DTR | TIOCM_RTS)); break;
     default: return result;
   }
+  const char* log_path = getenv("GONIOCAL_SHIM_LINES_LOG");
+  if (log_path != NULL) {
+    FILE* log = fopen(log_path, "a");
+    if (log != NULL) {
+      fprintf(log, "dtr=%d rts=%d\n", (lines & TIOCM_DTR) != 0, (lines & TIOCM_RTS) != 0);
+      fclose(log);
+    }
+  }
+  return 0;
 }

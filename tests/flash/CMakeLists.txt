@@ -26,8 +26,8 @@ goniocal_add_gtest(flash_cli_test flash SOURCES flash_cli_test.cpp
   LIBS goniocal_flash goniocal_protocol goniocal_test_support nlohmann_json::nlohmann_json TIMEOUT 300)
 target_compile_definitions(flash_cli_test PRIVATE TINY_FIRMWARE_DIR="${tiny_dir}"
   GONIOCAL_CLI="$<TARGET_FILE:goniocal>" GONIOCAL_STM32ROM="$<TARGET_FILE:goniocal-stm32rom>"
-  STM32FLASH="${STM32FLASH}")
-add_dependencies(flash_cli_test goniocal goniocal-stm32rom)
+  STM32FLASH="${STM32FLASH}" GONIOCAL_SERIALPORT_SHIM="$<TARGET_FILE:goniocal_serialport_shim>")
+add_dependencies(flash_cli_test goniocal goniocal-stm32rom goniocal_serialport_shim)
 
 # The real rig firmware, cross-compiled by the host build, flashed as .elf, .bin and .hex.
 get_property(stm32_elf GLOBAL PROPERTY GONIOCAL_STM32F4_ELF)

@@ -153,6 +153,41 @@ TEST_F(FlashCli, TheRealRigFirmwareInEachFormatLandsByteForByte) {
 }
 #endif
 
+TEST_F(FlashCli, BootloaderEntryByDtrRtsNeedsRealModemLines) {
+  start_rom();
+  auto r = flash(image("fw.bin", with_record(tiny_)), {"--lines", "-rts&dtr,rts:rts"});
+  EXPECT_EQ(r.exit_code, 4) << r.err;
+  EXPECT_NE(r.err.find("has no modem-control lines"), std::string::npos) << r.err;
+  r = flash(image("fw.bin", with_record(tiny_)), {"--lines", "rts&gpio3"});
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+}
+
+// The libserialport path real adapters take, through the test shim that lets it open our pty and
+// logs the DTR/RTS levels it is asked for: the sequence is played before and after flashing.
+TEST_F(FlashCli, DtrRtsSequenceIsPlayedThroughLibserialport) {
+  start_rom();
+  const auto log = dir_ / "lines.log";
+  const FirmwareImage img = with_record(tiny_);
+  auto r = run_command({"env", "LD_PRELOAD=" + std::string(GONIOCAL_SERIALPORT_SHIM), "GONIOCAL_SHIM_PORT=/dev/ttyGONIOCALF0",
+                        "GONIOCAL_SHIM_TARGET=" + pty_, "GONIOCAL_SHIM_LINES_LOG=" + log.string(), GONIOCAL_CLI, "flash",
+                        image("fw.bin", img).string(), "--port", "serial:/dev/ttyGONIOCALF0", "--lines",
+                        "-rts&dtr,rts:-dtr", "--bootloader-parity", "none", "--no-confirm"},
+                       120s);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  std::ifstream in(log);
+  std::vector<std::string> levels;
+  for (std::string line; std::getline(in, line);) levels.push_back(line);
+  // Each step as a state, in order: BOOT0 (DTR) high with NRST (RTS) low, release reset, then
+  // after verifying BOOT0 low again.
+  const std::vector<std::string> expected = {"dtr=1 rts=0", "dtr=1 rts=1", "dtr=0 rts=1"};
+  auto at = levels.begin();
+  for (const auto& want : expected) {
+    at = std::find(at, levels.end(), want);
+    ASSERT_NE(at, levels.end()) << "missing '" << want << "' in the line log";
+  }
+  EXPECT_EQ(read_file(chip_, img.bytes.size()), img.bytes);
+}
+
 TEST_F(FlashCli, AReadProtectedChipSaysSo) {
   start_rom({"--read-protected"});
   auto r = flash(image("fw.bin", with_record(tiny_)));
