@@ -6,7 +6,9 @@
 #include <nlohmann/json.hpp>
 
 #include "child_process.h"
+#include "flash/an3155.h"
 #include "stamped_image.h"
+#include "transport/transport.h"
 
 namespace goniocal::flash {
 namespace {
@@ -120,6 +122,18 @@ TEST_F(FlashCli, Stm32flashAndOurFlasherAgreeOnTheChip) {
   auto r = run_command({STM32FLASH, "-m", "8n1", "-w", image("theirs.bin", theirs).string(), "-v", pty_}, 120s);
   ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
   EXPECT_EQ(read_file(chip_, theirs.bytes.size()), theirs.bytes);
+  {  // our bootloader client reads back what stm32flash wrote
+    auto line = transport::open_transport(pty_);
+    Bootloader bootloader(*line);
+    bootloader.synchronise();
+    std::vector<uint8_t> back;
+    for (size_t at = 0; at < theirs.bytes.size(); at += Bootloader::max_block) {
+      const auto block = bootloader.read_memory(0x08000000u + static_cast<uint32_t>(at),
+                                                std::min(Bootloader::max_block, theirs.bytes.size() - at));
+      back.insert(back.end(), block.begin(), block.end());
+    }
+    EXPECT_EQ(back, theirs.bytes);
+  }
 
   // ...and what ours writes, stm32flash reads back the same.
   const FirmwareImage ours = with_record(with_payload(tiny_, 24 * 1024, 6));
