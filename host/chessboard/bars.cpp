@@ -40,7 +40,8 @@ double meeting_cost(const BarCandidate& a, int sign_a, const BarCandidate& b, in
 
 }  // namespace
 
-std::vector<BarCandidate> find_bar_candidates(const cv::Mat& grey8) {
+std::vector<BarCandidate> find_bar_candidates(const cv::Mat& grey8, int* cut_by_border) {
+  if (cut_by_border) *cut_by_border = 0;
   cv::Mat smooth, black;
   cv::GaussianBlur(grey8, smooth, cv::Size(), 1.0);
   int block = std::max(31, (std::min(grey8.cols, grey8.rows) / 6) | 1);
@@ -57,12 +58,16 @@ std::vector<BarCandidate> find_bar_candidates(const cv::Mat& grey8) {
     // A bar of a board that is wholly in the image never touches its border; strips of dark
     // background cut by the border often look like bars and would steal a bar's partner.
     cv::Rect box = cv::boundingRect(contours[i]);
-    if (box.x <= 0 || box.y <= 0 || box.x + box.width >= grey8.cols || box.y + box.height >= grey8.rows) continue;
+    bool on_border = box.x <= 0 || box.y <= 0 || box.x + box.width >= grey8.cols || box.y + box.height >= grey8.rows;
     cv::RotatedRect rect = cv::minAreaRect(contours[i]);
     double w = rect.size.width, h = rect.size.height;
     double length = std::max(w, h), thickness = std::min(w, h);
     if (thickness < 2.0 || length < kMinAspect * thickness) continue;
     if (area < kMinFill * w * h) continue;
+    if (on_border) {
+      if (cut_by_border) ++*cut_by_border;
+      continue;
+    }
     BarCandidate bar;
     bar.rect = rect;
     bar.centre = rect.center;

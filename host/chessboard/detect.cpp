@@ -295,11 +295,17 @@ FrameAttempt try_frame(const cv::Mat& grey, const ImprovedBoard& board, const Ba
 Detection detect_improved(const cv::Mat& grey, const cv::Mat& grey8, const ImprovedBoard& board,
                           const DetectorOptions& options) {
   Detection det;
-  std::vector<BarCandidate> bars = find_bar_candidates(grey8);
+  int cut_by_border = 0;
+  std::vector<BarCandidate> bars = find_bar_candidates(grey8, &cut_by_border);
   std::vector<BarFrame> frames = find_bar_frames(bars);
   if (frames.empty()) {
     det.reason = "no board: the four bars around the board were not found (" +
-                 std::to_string(bars.size()) + " bar-like shapes)";
+                 std::to_string(bars.size()) + " bar-like shapes";
+    if (cut_by_border > 0) {
+      det.reason += ", " + std::to_string(cut_by_border) +
+                    " more cut by the image border: is the board partly outside the image?";
+    }
+    det.reason += ")";
     return det;
   }
   std::vector<FrameAttempt> attempts;

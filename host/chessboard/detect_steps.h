@@ -44,7 +44,8 @@ struct BarFrame {
   std::array<cv::Point2d, 4> corners;
 };
 
-std::vector<BarCandidate> find_bar_candidates(const cv::Mat& grey8);
+// `cut_by_border` (optional) counts bar-shaped blobs dropped because they touch the border.
+std::vector<BarCandidate> find_bar_candidates(const cv::Mat& grey8, int* cut_by_border = nullptr);
 // Every frame the candidates close; frames that share a bar are resolved to the tighter one.
 std::vector<BarFrame> find_bar_frames(const std::vector<BarCandidate>& bars);
 
