@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <iostream>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <set>
@@ -40,6 +41,7 @@ using nlohmann::json;
 constexpr auto kMoveTimeout = 120s;    // a move across the whole range with settling
 constexpr auto kHomeTimeout = 600s;
 constexpr auto kFrameTimeout = 3s;     // trigger edge to complete frame on the host
+constexpr auto kPrimeTimeout = 300ms;   // the throw-away frame after a stream start
 constexpr double kExpectedCentroidNoisePx = 0.06;  // the published experiment's residual RMS
 
 uint64_t now_ns() { return static_cast<uint64_t>(camera::host_time_ns()); }
@@ -68,9 +70,11 @@ class SpotPredictor {
   }
   void clear_correction() { correction_ = Eigen::Vector2d::Zero(); }
 
-  void learn_zero(double u, double v) {
+  // The LED's direction from its spot at table angles (psi, phi): the ray, turned back to zero.
+  void learn(double psi_deg, double phi_deg, double u, double v) {
     Eigen::Vector3d ray;
-    if (model::unproject(nominal_, u, v, &ray)) ray_ = ray;
+    const double d2r = M_PI / 180.0;
+    if (model::unproject(nominal_, u, v, &ray)) ray_ = model::table_rotation(psi_deg * d2r, phi_deg * d2r).transpose() * ray;
     correction_ = Eigen::Vector2d::Zero();
   }
 
@@ -135,6 +139,7 @@ class Session {
   gp_triggered_event await_trigger(uint32_t after_count, const PlannedPosition& position);
   camera::Frame await_frame();
   void recover(const std::string& what, int attempt);
+  void prime_stream();
   void keep_frame(const PlannedPosition& position, const camera::Frame& frame);
   [[noreturn]] void stop_for_person(const std::string& what);
 
@@ -249,6 +254,20 @@ void Session::configure_roi(const std::optional<Eigen::Vector2d>& centre, int si
   camera_->configure(config);
   camera_->start();
   roi_ = wanted;
+  prime_stream();
+}
+
+// The first frame of a freshly started GigE Vision stream arrives incomplete (seen with Aravis
+// 0.8's fake camera on loopback, every time): one throw-away trigger after each start keeps it
+// from costing a position its attempt.
+void Session::prime_stream() {
+  rig_->clear_events();
+  rig_->trigger();
+  auto event = rig_->wait_event(link::is_type(GP_MSG_EVENT_TRIGGERED), 5000ms);
+  if (event) trigger_count_ = std::max(trigger_count_, std::get<gp_triggered_event>(event->data).trigger_count);
+  (void)camera_->next_frame(kPrimeTimeout);
+  while (camera_->next_frame(0ms)) {
+  }
 }
 
 void Session::home_if_needed() {
@@ -479,12 +498,21 @@ void Session::recover(const std::string& what, int attempt) {
 void Session::start_pass(int pass) {
   const Pass& p = plan_.passes[static_cast<size_t>(pass)];
   predictor_.reset();
-  if (auto z = zero_spot_.find(pass); z != zero_spot_.end()) predictor_.learn_zero(z->second.first, z->second.second);
-  if (last_measured_ && last_measured_->pass == pass && last_measured_->kind == PositionKind::grid) {
-    predictor_.observed(last_measured_->commanded_psi_deg, last_measured_->commanded_phi_deg, last_measured_->u,
-                        last_measured_->v);
+  if (auto z = zero_spot_.find(pass); z != zero_spot_.end()) predictor_.learn(0, 0, z->second.first, z->second.second);
+  if (last_measured_ && last_measured_->pass == pass) {
+    const Observation& o = *last_measured_;
+    if (!predictor_.ready()) predictor_.learn(o.commanded_psi_deg, o.commanded_phi_deg, o.u, o.v);
+    predictor_.observed(o.commanded_psi_deg, o.commanded_phi_deg, o.u, o.v);
   }
-  if (!p.prompt.empty()) log("pass " + std::to_string(pass) + " (" + p.point_id + "): " + p.prompt);
+  if (!p.prompt.empty() && options_.on_pass.empty()) {
+    // A person switches the LED: wait for them. Without a terminal nobody could answer, which
+    // run() refuses before the first move.
+    std::fprintf(stderr, "pass %d (point %s): %s\nPress Enter when ready... ", pass, p.point_id.c_str(), p.prompt.c_str());
+    std::fflush(stderr);
+    std::string answer;
+    std::getline(std::cin, answer);
+    journal_->append(JournalNote{"prompt", "pass " + std::to_string(pass) + ": " + p.prompt + " (confirmed)", now_ns()});
+  }
   if (!options_.on_pass.empty()) {
     std::string command = options_.on_pass;
     for (size_t at; (at = command.find("{point}")) != std::string::npos;) command.replace(at, 7, p.point_id);
@@ -497,6 +525,15 @@ void Session::start_pass(int pass) {
 }
 
 RunSummary Session::run() {
+  if (options_.on_pass.empty() && !::isatty(STDIN_FILENO)) {
+    for (size_t i = 0; i < plan_.passes.size(); ++i) {
+      if (!plan_.passes[i].prompt.empty()) {
+        throw Error(ErrorKind::usage, "pass " + std::to_string(i) + " asks a person to '" + plan_.passes[i].prompt +
+                                          "' but nobody is at a terminal: run it on one, or give --on-pass CMD "
+                                          "to switch the LEDs");
+      }
+    }
+  }
   prepare_directory();
   const std::vector<PlannedPosition> all = positions(plan_);
   summary_.positions_planned = all.size();
@@ -524,12 +561,9 @@ RunSummary Session::run() {
         journal_->append(o);
         done.insert(position.index);
         summary_.positions_measured++;
-        if (position.kind == PositionKind::zero_revisit) {
-          zero_spot_.try_emplace(position.pass, o.u, o.v);
-          if (!predictor_.ready()) predictor_.learn_zero(o.u, o.v);
-        } else {
-          predictor_.observed(position.psi_deg, position.phi_deg, o.u, o.v);
-        }
+        if (position.kind == PositionKind::zero_revisit) zero_spot_.try_emplace(position.pass, o.u, o.v);
+        if (!predictor_.ready()) predictor_.learn(position.psi_deg, position.phi_deg, o.u, o.v);
+        predictor_.observed(position.psi_deg, position.phi_deg, o.u, o.v);
         break;
       } catch (const Retry& r) {
         if (attempt >= options_.max_attempts) {

@@ -102,6 +102,11 @@ int main(int argc, char** argv) {
     std::signal(SIGPIPE, SIG_IGN);
     rig.run();
     g_rig = nullptr;
+    // Aravis' fake camera can block its own teardown on a stream nobody reads any more: the
+    // process is ending, so leave without destructors (the OS closes sockets and the pty).
+    if (!control.empty()) std::remove(control.c_str());
+    std::fflush(nullptr);
+    std::_Exit(0);
   } catch (const goniocal::Error& e) {
     std::fprintf(stderr, "goniocal-rig-emulator: error: %s\n", e.what());
     return e.exit_code();

@@ -92,6 +92,42 @@ TEST(RunEndToEnd, AGridIsMeasuredSolvedAndMatchesTheGroundTruth) {
   }
 }
 
+// Beyond the published method: two LEDs at measured distances as two passes of one run, the
+// camera's centre 5 mm in front of the table's rotation centre. The full model finds t_RC and
+// the focal length; the published model's focal length is biased by about a*t_z/d.
+TEST(RunEndToEnd, TwoLedsAtTwoDistancesMakeTheCameraOffsetObservable) {
+  TempDir dir;
+  std::ofstream(dir / "scene.json") << R"({"t_rc_mm": [0.3, -0.2, 5.0],
+      "points": [{"id": "near", "distance_m": 2.5, "direction": [0.002, -0.001, 1]},
+                 {"id": "far", "distance_m": 5.0, "direction": [-0.003, 0.002, 1]}]})";
+  std::ofstream(dir / "plan.json") << R"({"psi": {"from_deg": -10, "to_deg": 10, "step_deg": 2},
+      "phi": {"from_deg": -10, "to_deg": 10, "step_deg": 2}, "revisit_zero_every": 0,
+      "passes": [{"point": "near", "distance_m": 2.5, "distance_sigma_m": 0.001, "prompt": "switch on the near LED"},
+                 {"point": "far", "distance_m": 5.0, "distance_sigma_m": 0.001, "prompt": "switch on the far LED"}]})";
+  testing::EmulatedRigProcess rig(dir, {"--scene", (dir / "scene.json").string()});
+  auto args = with(rig.run_args((dir / "run").string()), {(dir / "plan.json").string()});
+  // A pass prompt with nobody at a terminal is refused before anything moves...
+  auto refused = run_command(args, 60s);
+  EXPECT_EQ(refused.exit_code, 2) << refused.err;
+  EXPECT_NE(refused.err.find("--on-pass"), std::string::npos) << refused.err;
+  // ...and a relay (here: the emulator's control socket) switches the LEDs instead.
+  args.push_back("--on-pass");
+  args.push_back("echo 'led {point}' | socat - UNIX-CONNECT:" + (dir / "control").string() + " > /dev/null");
+  auto r = run_command(args, 600s);
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+
+  const calib::CalibrationResult full = calib::read_result_json(dir / "run" / "RESULT.json");
+  const calib::CalibrationResult paper = calib::read_result_json(dir / "run" / "RESULT-paper.json");
+  const calib::CalibrationResult truth = calib::read_result_json(rig.truth);
+  EXPECT_EQ(full.model, "full");
+  ASSERT_TRUE(full.t_rc_mm && full.t_rc_std_mm);
+  EXPECT_LT(std::abs((*full.t_rc_mm)[2] - 5.0), 3 * (*full.t_rc_std_mm)[2] + 0.05) << (*full.t_rc_mm)[2];
+  const size_t ax = static_cast<size_t>(model::Intrinsic::ax);
+  EXPECT_LT(std::abs(full.intrinsics[ax] - truth.intrinsics[ax]), 3 * full.std[ax]);
+  EXPECT_GT(std::abs(paper.intrinsics[ax] - truth.intrinsics[ax]), 3 * paper.std[ax])
+      << "ignoring a 5 mm offset must bias the published model's focal length";
+}
+
 TEST(RunEndToEnd, ADryRunPrintsThePlanAndMovesNothing) {
   auto r = run_command({GONIOCAL_CLI, "run", "--dry-run"}, 60s);
   ASSERT_EQ(r.exit_code, 0) << r.err;
