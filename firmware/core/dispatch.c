@@ -4,13 +4,6 @@
 
 #include "firmware_internal.h"
 
-/* Fault causes the message table does not name yet are sent with these values (appended after
- * GP_FAULT_EMERGENCY_STOP = 7; see the report to the protocol owner). */
-#define RIG_GP_FAULT_STALL 8u
-#define RIG_GP_FAULT_EXPOSURE 9u
-#define RIG_GP_FAULT_WATCHDOG_RESET 10u
-#define RIG_GP_FAULT_TRIGGER_LOST 11u
-
 /* CONFIG_GET/SET parameter ids with this bit address the firmware's own field table directly:
  * param = 0x8000 | field_id << 4 | axis (field ids in rig/config.h). */
 #define RIG_PARAM_NATIVE 0x8000u
@@ -22,13 +15,13 @@ static uint8_t gp_fault_of(uint8_t fault) {
     case RIG_FAULT_ESTOP: return GP_FAULT_EMERGENCY_STOP;
     case RIG_FAULT_DRIVER: return GP_FAULT_DRIVER;
     case RIG_FAULT_FOLLOWING_ERROR: return GP_FAULT_FOLLOWING_ERROR;
-    case RIG_FAULT_STALL: return RIG_GP_FAULT_STALL;
-    case RIG_FAULT_EXPOSURE: return RIG_GP_FAULT_EXPOSURE;
+    case RIG_FAULT_STALL: return GP_FAULT_STALL;
+    case RIG_FAULT_EXPOSURE: return GP_FAULT_EXPOSURE;
     case RIG_FAULT_HEARTBEAT: return GP_FAULT_HEARTBEAT_LOST;
-    case RIG_FAULT_WATCHDOG_RESET: return RIG_GP_FAULT_WATCHDOG_RESET;
+    case RIG_FAULT_WATCHDOG_RESET: return GP_FAULT_WATCHDOG_RESET;
     case RIG_FAULT_HOMING: return GP_FAULT_ENCODER; /* no index found */
     case RIG_FAULT_NOT_SETTLED: return GP_FAULT_SETTLE_TIMEOUT;
-    case RIG_FAULT_TRIGGER_LOST: return RIG_GP_FAULT_TRIGGER_LOST;
+    case RIG_FAULT_TRIGGER_LOST: return GP_FAULT_TRIGGER_LOST;
   }
   return GP_FAULT_NONE;
 }

@@ -280,9 +280,8 @@ void Session::home_if_needed() {
     status = rig_->get_status();
   }
   if (status.fault_cause != GP_FAULT_NONE) {
-    throw Error(ErrorKind::rig_fault, "the rig on " + options_.port + " is in a latched fault (cause " +
-                                          std::to_string(status.fault_cause) + ", axis " +
-                                          std::to_string(status.fault_axis) +
+    throw Error(ErrorKind::rig_fault, "the rig on " + options_.port + " is in a latched fault (" +
+                                          gp_fault_name(status.fault_cause) +
                                           "): check the table, clear it (goniocal rig clear-fault), then start again");
   }
   if ((status.axis_flags[0] & GP_AXIS_HOMED) && (status.axis_flags[1] & GP_AXIS_HOMED)) return;
@@ -305,7 +304,8 @@ void Session::home_if_needed() {
   std::string cause;
   try {
     const gp_status_reply s = rig_->get_status();
-    cause = " (fault cause " + std::to_string(s.fault_cause) + ", axis " + std::to_string(s.fault_axis) + ")";
+    cause = std::string(" (") + gp_fault_name(s.fault_cause) + ", axis " +
+            (s.fault_axis == 0 ? "psi" : s.fault_axis == 1 ? "phi" : "none") + ")";
     rig_->stop();
   } catch (const Error&) {
   }

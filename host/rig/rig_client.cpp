@@ -49,15 +49,7 @@ std::array<double, 2> to_deg(const RigClient& rig, const int32_t counts[2]) {
 
 }  // namespace
 
-std::string fault_name(uint8_t cause) {
-  switch (cause) {
-    case 8: return "stall";
-    case 9: return "exposure not confirmed";
-    case 10: return "watchdog reset";
-    case 11: return "trigger lost";
-    default: return gp_fault_name(cause);
-  }
-}
+std::string fault_name(uint8_t cause) { return gp_fault_name(cause); }
 
 std::string axis_name(uint8_t axis) { return axis == kPsi ? "psi" : axis == kPhi ? "phi" : "none"; }
 

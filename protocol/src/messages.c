@@ -201,7 +201,8 @@ const char* gp_status_name(uint8_t status) {
 const char* gp_fault_name(uint8_t cause) {
   static const char* const names[] = {"none", "following error", "limit switch", "encoder",
                                       "settle timeout", "heartbeat lost", "motor driver",
-                                      "emergency stop"};
+                                      "emergency stop", "stall", "exposure not confirmed",
+                                      "watchdog reset", "trigger lost"};
   return cause < sizeof names / sizeof names[0] ? names[cause] : "unknown fault";
 }
 

@@ -14,7 +14,7 @@
 extern "C" {
 #endif
 
-#define GP_AXIS_COUNT 2u /* axis 0: azimuth (outer), axis 1: elevation (inner) */
+#define GP_AXIS_COUNT 2u /* axis 0: psi, outer frame, about the horizontal axis; axis 1: phi, inner frame, about the vertical axis */
 #define GP_AXIS_MASK_ALL 0x03u
 #define GP_TEXT_FIELD_SIZE 16u /* NUL-padded ASCII; a full field has no NUL */
 #define GP_MCU_ID_SIZE 12u     /* STM32 96-bit unique id */
@@ -76,7 +76,11 @@ typedef enum gp_fault_cause {
   GP_FAULT_SETTLE_TIMEOUT = 4,
   GP_FAULT_HEARTBEAT_LOST = 5,   /* host silent longer than heartbeat_timeout_ms while moving */
   GP_FAULT_DRIVER = 6,           /* motor driver reported an error */
-  GP_FAULT_EMERGENCY_STOP = 7
+  GP_FAULT_EMERGENCY_STOP = 7,
+  GP_FAULT_STALL = 8,            /* steps issued, the encoder did not follow */
+  GP_FAULT_EXPOSURE = 9,         /* trigger sent, exposure-active never confirmed in time */
+  GP_FAULT_WATCHDOG_RESET = 10,  /* the MCU came up from a watchdog reset */
+  GP_FAULT_TRIGGER_LOST = 11     /* the trigger edge was never seen by the latch */
 } gp_fault_cause;
 
 /* Axis flag bits in gp_status_reply.axis_flags[]. */
