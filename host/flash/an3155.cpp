@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cstdio>
 
+#include "flash/firmware_image.h"
 #include "io/error.h"
 
 namespace goniocal::flash {
@@ -10,12 +11,6 @@ namespace {
 
 constexpr uint8_t cmd_get = 0x00, cmd_get_id = 0x02, cmd_read = 0x11, cmd_go = 0x21, cmd_write = 0x31,
                   cmd_extended_erase = 0x44, cmd_readout_unprotect = 0x92;
-
-std::string hex32(uint32_t v) {
-  char s[16];
-  std::snprintf(s, sizeof s, "0x%08x", v);
-  return s;
-}
 
 uint8_t xor_of(std::span<const uint8_t> bytes) {
   uint8_t x = 0;

@@ -152,13 +152,13 @@ FirmwareImage load_elf(const std::filesystem::path& path) {
   return assemble(path, segments);
 }
 
+}  // namespace
+
 std::string hex32(uint32_t value) {
   char text[16];
   std::snprintf(text, sizeof text, "0x%08x", value);
   return text;
 }
-
-}  // namespace
 
 FirmwareImage load_firmware_image(const std::filesystem::path& path, uint32_t bin_base) {
   std::string ext = path.extension().string();

@@ -9,6 +9,9 @@
 
 namespace goniocal::flash {
 
+// "0x08000000": how addresses appear in every flashing message.
+std::string hex32(uint32_t value);
+
 // STM32F405's memories, as the checks need them.
 struct TargetMemory {
   uint32_t flash_base = 0x08000000u;

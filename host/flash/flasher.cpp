@@ -10,12 +10,6 @@ namespace {
 
 constexpr uint8_t cmd_extended_erase = 0x44;
 
-std::string hex32(uint32_t v) {
-  char s[16];
-  std::snprintf(s, sizeof s, "0x%08x", v);
-  return s;
-}
-
 const char* recovery_hint =
     "The flash is now partly written and the rig will not boot from it. Nothing is lost for good: "
     "the ROM bootloader can always be entered again (hold BOOT0 high and reset, or use the "
