@@ -33,6 +33,7 @@ endif()
 include(GoniocalDependencies)
 enable_testing()
 include(GoniocalTest)
+include(GoniocalStaticChecks)
 
 add_subdirectory(protocol)
 add_subdirectory(firmware)

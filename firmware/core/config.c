@@ -62,7 +62,8 @@ static rig_config_status locate(const rig_config* config, uint16_t id, uint8_t a
 
 void rig_config_defaults(rig_config* config) {
   for (const rig_config_field_info* f = field_table; f->id != 0; ++f) {
-    for (uint8_t axis = 0; axis < (f->per_axis ? RIG_AXIS_COUNT : 1u); ++axis) {
+    const uint8_t axes = (uint8_t)(f->per_axis ? RIG_AXIS_COUNT : 1u);
+    for (uint8_t axis = 0; axis < axes; ++axis) {
       *field_slot(config, f->id, axis) = f->default_value;
     }
   }
@@ -85,7 +86,8 @@ static rig_config_status fail(const char** why, const char* message) {
 rig_config_status rig_config_validate(const rig_config* config, uint32_t step_tick_hz,
                                       const char** why) {
   for (const rig_config_field_info* f = field_table; f->id != 0; ++f) {
-    for (uint8_t axis = 0; axis < (f->per_axis ? RIG_AXIS_COUNT : 1u); ++axis) {
+    const uint8_t axes = (uint8_t)(f->per_axis ? RIG_AXIS_COUNT : 1u);
+    for (uint8_t axis = 0; axis < axes; ++axis) {
       int32_t value = *field_slot((rig_config*)config, f->id, axis);
       if (value < f->min || value > f->max) {
         if (why != NULL) *why = f->name;

@@ -218,7 +218,7 @@ static uint8_t result_status(rig_result r, uint8_t* bad_field, uint8_t mask_fiel
     case RIG_OK: return GP_STATUS_OK;
     case RIG_ERR_BUSY: return GP_STATUS_BUSY;
     case RIG_ERR_NOT_HOMED: return GP_STATUS_NOT_HOMED;
-    case RIG_ERR_FAULTED: return GP_STATUS_FAULT_ACTIVE;
+    case RIG_ERR_FAULTED:
     case RIG_ERR_CONDITION_ACTIVE: return GP_STATUS_FAULT_ACTIVE;
     case RIG_ERR_OUT_OF_RANGE: *bad_field = target_field; return GP_STATUS_OUT_OF_LIMITS;
     case RIG_ERR_BAD_ARGUMENT: *bad_field = mask_field; return GP_STATUS_BAD_VALUE;

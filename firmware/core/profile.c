@@ -75,7 +75,8 @@ void rig_profile_tick(rig_profile* profile, const rig_port* port, uint8_t axis, 
   const int32_t remaining = profile->target - profile->position;
   const int8_t wanted = remaining > 0 ? 1 : -1;
   /* At rest the axis is about to travel the wanted way; moving, the way it goes. */
-  const int8_t travel = profile->velocity != 0 ? profile->direction : wanted;
+  int8_t travel = wanted;
+  if (profile->velocity != 0) travel = profile->direction;
   const uint32_t stopping = inputs & rig_profile_stop_inputs(axis, travel);
   if (stopping != 0) {
     if (++profile->debounce >= debounce_ticks) {

@@ -9,7 +9,7 @@
 #define FIELD(type, member, kind, count, unit) \
   {#member, kind, count, (uint16_t)offsetof(type, member), unit}
 #define LAYOUT(type, fields) \
-  {#type, fields, (uint8_t)(sizeof fields / sizeof fields[0]), (uint16_t)sizeof(type)}
+  {#type, fields, (uint8_t)(sizeof(fields) / sizeof (fields)[0]), (uint16_t)sizeof(type)}
 
 static const gp_field response_header_fields[] = {
     FIELD(gp_response_header, request_seq, GP_U8, 1, "seq"),

@@ -76,8 +76,9 @@ static void render(text_buffer* out) {
     emit_layout(out, m->kind == GP_KIND_COMMAND ? "Request payload" : "Payload", m->request, 0);
     if (m->kind == GP_KIND_COMMAND) {
       char title[96];
-      snprintf(title, sizeof title, "Reply 0x%02X body (after the response header, status ok only)",
-               (unsigned)(m->type | GP_RESPONSE_BIT));
+      /* 62 characters at most: the title always fits. */
+      (void)snprintf(title, sizeof title, "Reply 0x%02X body (after the response header, status ok only)",
+                     (unsigned)(m->type | GP_RESPONSE_BIT));
       emit_layout(out, title, m->reply, gp_layout_wire_size(&gp_response_header_layout));
     }
   }
@@ -88,7 +89,7 @@ int main(int argc, char** argv) {
   static text_buffer text;
   render(&text);
   if (text.overflow) {
-    fprintf(stderr, "print_spec_tables: output buffer too small\n");
+    (void)fputs("print_spec_tables: output buffer too small\n", stderr);
     return 2;
   }
   if (argc == 3 && strcmp(argv[1], "--check") == 0) {
@@ -99,15 +100,18 @@ int main(int argc, char** argv) {
       return 2;
     }
     size_t n = fread(spec, 1, sizeof spec - 1, f);
-    fclose(f);
+    (void)fclose(f); /* read only: nothing to lose */
     spec[n] = '\0';
     if (strstr(spec, text.data) == NULL) {
-      fprintf(stderr, "%s: the message tables are out of date: replace the GENERATED block with the "
-              "output of print_spec_tables\n", argv[2]);
+      (void)fprintf(stderr, "%s: the message tables are out of date: replace the GENERATED block with the "
+                    "output of print_spec_tables\n", argv[2]);
       return 1;
     }
     return 0;
   }
-  fputs(text.data, stdout);
+  if (fputs(text.data, stdout) == EOF || fflush(stdout) != 0) {
+    perror("print_spec_tables: writing the tables to stdout");
+    return 2;
+  }
   return 0;
 }

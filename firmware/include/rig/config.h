@@ -51,7 +51,7 @@ extern "C" {
   X(42, TRIGGER_ON_SETTLE, "bool", 0, 1, 0) /* fire a trigger when a move settles */
 
 typedef enum rig_config_field {
-#define RIG_CONFIG_ENUM(id, name, unit, lo, hi, dflt) RIG_CONFIG_##name = id,
+#define RIG_CONFIG_ENUM(id, name, unit, lo, hi, dflt) RIG_CONFIG_##name = (id),
   RIG_CONFIG_AXIS_FIELDS(RIG_CONFIG_ENUM) RIG_CONFIG_GLOBAL_FIELDS(RIG_CONFIG_ENUM)
 #undef RIG_CONFIG_ENUM
 } rig_config_field;
