@@ -1,30 +1,51 @@
-# libFuzzer targets. The main build uses gcc; libFuzzer needs clang, so each target is compiled
-# here by a custom command with clang (-fsanitize=fuzzer,address,undefined) from the same sources.
+# libFuzzer targets (tests/fuzz/*_fuzz.*). The main build uses gcc; libFuzzer and its coverage
+# instrumentation need clang, so the targets are their own project (tests/fuzz/targets/), built
+# here as an external project configured with clang, like the firmware image. Each target runs
+# for a bounded time in CTest as fuzz.<target>, from its seed corpus (tests/fuzz/corpus/<target>/,
+# never written) and a scratch corpus in the build tree that keeps what earlier runs found.
+# tools/fuzz runs them for longer.
 if(NOT GONIOCAL_FUZZ)
   return()
 endif()
 find_program(GONIOCAL_CLANG NAMES clang clang-14 REQUIRED)
+find_program(GONIOCAL_CLANGXX NAMES clang++ clang++-14 REQUIRED)
 
-set(protocol_sources
-  ${PROJECT_SOURCE_DIR}/protocol/src/crc32.c
-  ${PROJECT_SOURCE_DIR}/protocol/src/cobs.c
-  ${PROJECT_SOURCE_DIR}/protocol/src/frame.c
-  ${PROJECT_SOURCE_DIR}/protocol/src/messages.c
-  ${PROJECT_SOURCE_DIR}/protocol/src/link.c)
-set(fuzzer ${CMAKE_CURRENT_BINARY_DIR}/protocol_decoder_fuzz)
-add_custom_command(OUTPUT ${fuzzer}
-  COMMAND ${GONIOCAL_CLANG} -std=c99 -g -O1 -fsanitize=fuzzer,address,undefined
-          -fno-sanitize-recover=all -Wall -Wextra -Werror
-          -I${PROJECT_SOURCE_DIR}/protocol/include
-          ${CMAKE_CURRENT_SOURCE_DIR}/protocol_decoder_fuzz.c ${protocol_sources} -o ${fuzzer}
-  DEPENDS protocol_decoder_fuzz.c ${protocol_sources}
-  COMMENT "clang libFuzzer target protocol_decoder_fuzz"
-  VERBATIM)
-add_custom_target(fuzz_protocol_decoder ALL DEPENDS ${fuzzer})
+# Every target and its bounded run time in the suite, seconds.
+set(GONIOCAL_FUZZ_TARGETS
+  protocol_decoder:15 firmware_dispatch:20 observations_csv:10 plan:10 journal:10 result_json:10
+  spot:15 image_file:10 chessboard:15)
 
-# Bounded run in the suite: new inputs go to a scratch corpus in the build tree, the seeds stay.
-set(scratch ${CMAKE_CURRENT_BINARY_DIR}/corpus_protocol_decoder)
-goniocal_add_script_test(protocol_decoder fuzz
-  COMMAND ${CMAKE_COMMAND} -E env ASAN_OPTIONS=detect_leaks=1
-          sh -c "mkdir -p '${scratch}' && exec '${fuzzer}' -max_total_time=20 -rss_limit_mb=1024 -print_final_stats=1 '${scratch}' '${CMAKE_CURRENT_SOURCE_DIR}/corpus'"
-  TIMEOUT 90)
+include(ExternalProject)
+set(fuzz_binary_dir ${CMAKE_BINARY_DIR}/fuzz-clang)
+set(fuzz_binaries)
+foreach(entry IN LISTS GONIOCAL_FUZZ_TARGETS)
+  string(REPLACE ":" ";" entry "${entry}")
+  list(GET entry 0 target)
+  list(APPEND fuzz_binaries ${fuzz_binary_dir}/${target}_fuzz)
+endforeach()
+ExternalProject_Add(goniocal_fuzz_targets
+  SOURCE_DIR ${CMAKE_CURRENT_SOURCE_DIR}/targets
+  BINARY_DIR ${fuzz_binary_dir}
+  CMAKE_ARGS
+    -G Ninja
+    -DCMAKE_C_COMPILER=${GONIOCAL_CLANG}
+    -DCMAKE_CXX_COMPILER=${GONIOCAL_CLANGXX}
+    -DCMAKE_BUILD_TYPE=RelWithDebInfo
+    -DGONIOCAL_WERROR=${GONIOCAL_WERROR}
+  BUILD_COMMAND ${CMAKE_COMMAND} --build ${fuzz_binary_dir} -j2
+  BUILD_ALWAYS ON  # the inner build decides what is out of date
+  INSTALL_COMMAND ""
+  BUILD_BYPRODUCTS ${fuzz_binaries}
+  USES_TERMINAL_BUILD ON)  # keeps the nested -j2 build out of the outer one's way
+
+foreach(entry IN LISTS GONIOCAL_FUZZ_TARGETS)
+  string(REPLACE ":" ";" entry "${entry}")
+  list(GET entry 0 target)
+  list(GET entry 1 seconds)
+  set(scratch ${CMAKE_CURRENT_BINARY_DIR}/corpus_${target})
+  # -timeout: one input running longer than this is a hang and fails the test.
+  goniocal_add_script_test(${target} fuzz
+    COMMAND ${CMAKE_COMMAND} -E env ASAN_OPTIONS=detect_leaks=1
+            sh -c "mkdir -p '${scratch}' && exec '${fuzz_binary_dir}/${target}_fuzz' -max_total_time=${seconds} -timeout=10 -rss_limit_mb=1024 -print_final_stats=1 -artifact_prefix='${CMAKE_CURRENT_BINARY_DIR}/${target}-' '${scratch}' '${CMAKE_CURRENT_SOURCE_DIR}/corpus/${target}'"
+    TIMEOUT 120)
+endforeach()

@@ -1,6 +1,7 @@
-/* libFuzzer target: arbitrary bytes into the frame decoder, the link endpoint and every payload
- * layout. Nothing may crash, read out of bounds or hit undefined behaviour, and the invariants
- * below must hold. */
+/* libFuzzer target: arbitrary bytes into the frame decoder (byte by byte), the link endpoint (in
+ * chunks of every size) and every payload layout. Nothing may crash, read out of bounds or hit
+ * undefined behaviour, and the invariants below must hold; in particular how the bytes are cut
+ * into chunks must not change what the link makes of them. */
 #include <stddef.h>
 #include <stdint.h>
 #include <stdlib.h>
@@ -47,6 +48,62 @@ static void fuzz_layouts(const uint8_t* data, size_t size) {
   }
 }
 
+/* A link endpoint that has a session (the peer's LINK_RESET already received). */
+typedef struct fuzz_link {
+  gp_link link;
+  gp_tx_slot slots[4];
+  size_t delivered;
+} fuzz_link;
+
+static void count_delivery(void* user, uint8_t type, uint8_t seq, const uint8_t* payload, size_t len) {
+  fuzz_link* f = (fuzz_link*)user;
+  check_delivery(&f->link, type, seq, payload, len);
+  f->delivered++;
+}
+
+static void fuzz_link_up(fuzz_link* f) {
+  memset(f, 0, sizeof *f);
+  gp_link_config config;
+  memset(&config, 0, sizeof config);
+  config.tx = discard_tx;
+  config.deliver = count_delivery;
+  config.user = f;
+  config.tx_slots = f->slots;
+  config.tx_slot_count = 4;
+  config.hold_when_window_full = 1;
+  gp_link_init(&f->link, &config);
+  uint8_t reset[GP_MAX_ENCODED_FRAME];
+  uint8_t nonce[4] = {1, 2, 3, 4};
+  gp_header h = {GP_PROTOCOL_VERSION_MAJOR, 0, 0, GP_MSG_LINK_RESET, 0};
+  size_t reset_len = gp_frame_encode(&h, nonce, sizeof nonce, reset, sizeof reset);
+  gp_link_receive(&f->link, reset, reset_len, 0);
+  if (gp_link_get_state(&f->link) != GP_LINK_UP) abort();
+}
+
+/* Byte by byte and in pseudo-random chunks (1 byte to two whole frames, sizes drawn from a
+ * generator seeded by the input) at the same time: the two endpoints must end up identical. */
+static void fuzz_chunking(const uint8_t* data, size_t size) {
+  static fuzz_link by_byte, by_chunk;
+  fuzz_link_up(&by_byte);
+  fuzz_link_up(&by_chunk);
+  for (size_t i = 0; i < size; ++i) gp_link_receive(&by_byte.link, data + i, 1, 5);
+  uint32_t state = 2166136261u;
+  for (size_t i = 0; i < size && i < 16; ++i) state = (state ^ data[i]) * 16777619u;
+  for (size_t at = 0; at < size;) {
+    state = state * 1103515245u + 12345u;
+    size_t chunk = 1u + (state >> 8) % (2u * GP_MAX_ENCODED_FRAME);
+    if (chunk > size - at) chunk = size - at;
+    gp_link_receive(&by_chunk.link, data + at, chunk, 5);
+    at += chunk;
+  }
+  if (by_byte.delivered != by_chunk.delivered) abort();
+  if (gp_link_get_state(&by_byte.link) != gp_link_get_state(&by_chunk.link)) abort();
+  if (memcmp(gp_link_get_counters(&by_byte.link), gp_link_get_counters(&by_chunk.link),
+             sizeof(gp_link_counters)) != 0)
+    abort();
+  if (gp_link_in_flight(&by_byte.link) != gp_link_in_flight(&by_chunk.link)) abort();
+}
+
 int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   gp_decoder decoder;
   gp_decoder_init(&decoder);
@@ -63,31 +120,19 @@ int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     }
   }
 
+  fuzz_chunking(data, size);
+
   /* The same bytes into a link endpoint that already has a session. */
-  gp_tx_slot slots[4];
-  gp_link link;
-  gp_link_config config;
-  memset(&config, 0, sizeof config);
-  config.tx = discard_tx;
-  config.deliver = check_delivery;
-  config.user = &link;
-  config.tx_slots = slots;
-  config.tx_slot_count = 4;
-  config.hold_when_window_full = 1;
-  gp_link_init(&link, &config);
-  uint8_t reset[GP_MAX_ENCODED_FRAME];
-  uint8_t nonce[4] = {1, 2, 3, 4};
-  gp_header h = {GP_PROTOCOL_VERSION_MAJOR, 0, 0, GP_MSG_LINK_RESET, 0};
-  size_t reset_len = gp_frame_encode(&h, nonce, sizeof nonce, reset, sizeof reset);
-  gp_link_receive(&link, reset, reset_len, 0);
-  if (gp_link_get_state(&link) != GP_LINK_UP) abort();
+  static fuzz_link f;
+  fuzz_link_up(&f);
+  gp_link* const link = &f.link;
   uint32_t now = 0;
   for (size_t at = 0; at < size; at += 7) {
     size_t chunk = size - at < 7 ? size - at : 7;
-    gp_link_receive(&link, data + at, chunk, now);
+    gp_link_receive(link, data + at, chunk, now);
     now += 13;
-    gp_link_poll(&link, now);
-    if (gp_link_in_flight(&link) > 4) abort();
+    gp_link_poll(link, now);
+    if (gp_link_in_flight(link) > 4) abort();
   }
   /* Random bytes rarely pass the CRC, so also read the input as records {header[5], length,
    * payload} and send them as well-formed frames: this reaches the link's sequence logic. */
@@ -99,10 +144,10 @@ int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     uint8_t frame[GP_MAX_ENCODED_FRAME];
     size_t n = gp_frame_encode(&rh, data + at, len, frame, sizeof frame);
     at += len;
-    gp_link_receive(&link, frame, n, now);
+    gp_link_receive(link, frame, n, now);
     now += 29;
-    gp_link_poll(&link, now);
-    if (gp_link_in_flight(&link) > 4) abort();
+    gp_link_poll(link, now);
+    if (gp_link_in_flight(link) > 4) abort();
   }
   fuzz_layouts(data, size);
   return 0;

@@ -1,0 +1,60 @@
+// Helpers shared by the C++ libFuzzer targets.
+#pragma once
+
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <exception>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <string_view>
+
+#include <unistd.h>
+
+#include "io/error.h"
+
+namespace goniocal::fuzz {
+
+// Prints why and aborts: libFuzzer then saves the input as a crash.
+[[noreturn]] inline void fail(const std::string& why) {
+  std::fprintf(stderr, "fuzz invariant violated: %s\n", why.c_str());
+  std::abort();
+}
+
+// Runs `parse`. Bad input must end in goniocal::Error of the kind `allowed` (bad_input unless
+// said otherwise) with a message; any other exception is a bug. Returns true when it succeeded.
+template <typename F>
+bool accepts(F&& parse, ErrorKind allowed = ErrorKind::bad_input) {
+  try {
+    parse();
+    return true;
+  } catch (const Error& e) {
+    if (e.kind() != allowed) fail(std::string("unexpected error kind ") + std::to_string(int(e.kind())) + ": " + e.what());
+    if (std::string_view(e.what()).empty()) fail("an error without a message");
+    return false;
+  } catch (const std::exception& e) {
+    fail(std::string("escaped exception (not goniocal::Error): ") + e.what());
+  }
+}
+
+// A file of this process's own in the temporary directory, for readers that take a path.
+inline std::filesystem::path scratch_file(const std::string& name) {
+  static const std::filesystem::path dir = [] {
+    std::filesystem::path d = std::filesystem::temp_directory_path() /
+                              ("goniocal-fuzz-" + std::to_string(::getpid()));
+    std::filesystem::create_directories(d);
+    return d;
+  }();
+  return dir / name;
+}
+
+inline std::filesystem::path write_scratch(const std::string& name, const uint8_t* data, size_t size) {
+  const std::filesystem::path path = scratch_file(name);
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  out.write(reinterpret_cast<const char*>(data), static_cast<std::streamsize>(size));
+  if (!out) fail("cannot write " + path.string());
+  return path;
+}
+
+}  // namespace goniocal::fuzz

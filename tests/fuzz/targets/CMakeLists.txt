@@ -1,0 +1,82 @@
+# The libFuzzer targets, as a project of their own configured with clang (the main build uses
+# gcc; libFuzzer and its coverage instrumentation need clang). tests/fuzz/CMakeLists.txt builds
+# this project as an external project and runs each target for a bounded time in CTest.
+#
+# Each target compiles exactly the product sources it exercises (listed below) with
+# -fsanitize=fuzzer-no-link,address,undefined, so coverage and the sanitizers reach into them;
+# the prebuilt system libraries (OpenCV, the C++ runtime) are linked as they are.
+cmake_minimum_required(VERSION 3.25)
+project(goniocal_fuzz LANGUAGES C CXX)
+
+if(NOT CMAKE_C_COMPILER_ID MATCHES "Clang" OR NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+  message(FATAL_ERROR "the fuzz targets need clang (configure with CMAKE_C_COMPILER=clang)")
+endif()
+set(CMAKE_C_STANDARD 11)
+set(CMAKE_C_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+option(GONIOCAL_WERROR "Treat warnings in the fuzz targets as errors" OFF)
+
+get_filename_component(src "${CMAKE_CURRENT_SOURCE_DIR}/../../.." ABSOLUTE)
+set(fuzz_dir ${src}/tests/fuzz)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
+find_package(nlohmann_json 3.11 REQUIRED)
+
+set(sanitize -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+add_compile_options(-g -O1 ${sanitize} -fsanitize=fuzzer-no-link)
+add_link_options(${sanitize})
+# OpenCV and Eigen headers are not ours: keep their warnings out.
+include_directories(SYSTEM ${OpenCV_INCLUDE_DIRS})
+
+# One object library per product module part a target needs, compiled once and shared.
+set(protocol_sources crc32.c cobs.c frame.c messages.c link.c)
+list(TRANSFORM protocol_sources PREPEND ${src}/protocol/src/)
+add_library(fz_protocol OBJECT ${protocol_sources})
+target_include_directories(fz_protocol PUBLIC ${src}/protocol/include)
+
+set(firmware_sources config.c core.c dispatch.c events.c firmware.c homing.c motion.c profile.c
+    safety.c trigger.c)
+list(TRANSFORM firmware_sources PREPEND ${src}/firmware/core/)
+add_library(fz_firmware OBJECT ${firmware_sources} ${src}/firmware/port/sim/plant.c
+            ${src}/firmware/port/sim/board.c)
+target_include_directories(fz_firmware PUBLIC ${src}/firmware/include ${src}/firmware/core
+                           ${src}/firmware/port/sim)
+target_link_libraries(fz_firmware PUBLIC fz_protocol)
+
+add_library(fz_io OBJECT ${src}/host/io/atomic_file.cpp)
+target_include_directories(fz_io PUBLIC ${src}/host)
+
+add_library(fz_vision OBJECT ${src}/host/vision/image_file.cpp ${src}/host/vision/spot.cpp
+            ${src}/host/vision/spot_background.cpp ${src}/host/vision/spot_detect.cpp
+            ${src}/host/vision/spot_estimators.cpp)
+target_link_libraries(fz_vision PUBLIC fz_io Eigen3::Eigen opencv_core opencv_imgproc opencv_imgcodecs)
+
+set(chessboard_sources pattern.cpp bars.cpp corner_response.cpp refine.cpp detect.cpp plain_detect.cpp)
+list(TRANSFORM chessboard_sources PREPEND ${src}/host/chessboard/)
+add_library(fz_chessboard OBJECT ${chessboard_sources})
+target_link_libraries(fz_chessboard PUBLIC fz_io nlohmann_json::nlohmann_json Eigen3::Eigen
+                      opencv_core opencv_imgproc opencv_imgcodecs opencv_calib3d)
+
+# goniocal_fuzzer(NAME SOURCE [LIBS...]): the executable NAME_fuzz from tests/fuzz/SOURCE.
+function(goniocal_fuzzer name source)
+  add_executable(${name}_fuzz ${fuzz_dir}/${source})
+  target_compile_options(${name}_fuzz PRIVATE -Wall -Wextra -Wshadow $<$<BOOL:${GONIOCAL_WERROR}>:-Werror>)
+  target_link_libraries(${name}_fuzz PRIVATE ${ARGN})
+  target_link_options(${name}_fuzz PRIVATE -fsanitize=fuzzer)
+endfunction()
+
+goniocal_fuzzer(protocol_decoder protocol_decoder_fuzz.c fz_protocol)
+goniocal_fuzzer(firmware_dispatch firmware_dispatch_fuzz.c fz_firmware fz_protocol m)
+goniocal_fuzzer(observations_csv observations_csv_fuzz.cpp fz_io Eigen3::Eigen)
+target_sources(observations_csv_fuzz PRIVATE ${src}/host/calib/observations.cpp)
+goniocal_fuzzer(plan plan_fuzz.cpp fz_io nlohmann_json::nlohmann_json)
+target_sources(plan_fuzz PRIVATE ${src}/host/acquisition/plan.cpp)
+goniocal_fuzzer(journal journal_fuzz.cpp fz_io fz_protocol nlohmann_json::nlohmann_json)
+target_sources(journal_fuzz PRIVATE ${src}/host/acquisition/journal.cpp ${src}/host/acquisition/plan.cpp)
+goniocal_fuzzer(result_json result_json_fuzz.cpp fz_io Eigen3::Eigen nlohmann_json::nlohmann_json)
+target_sources(result_json_fuzz PRIVATE ${src}/host/calib/result.cpp)
+goniocal_fuzzer(spot spot_fuzz.cpp fz_vision)
+goniocal_fuzzer(image_file image_file_fuzz.cpp fz_vision fz_chessboard)
+goniocal_fuzzer(chessboard chessboard_fuzz.cpp fz_chessboard)
