@@ -20,11 +20,15 @@
  *   - the firmware's transmit window never overflows, and at the end every command was
  *     answered (the link drains within a bounded virtual time).
  *
+ * FUZZ_TRACE=1 in the environment prints every command's answer (to see why a replayed input
+ * was refused).
+ *
  * The firmware instance here is wired like firmware.c's rig_firmware_poll (core poll, link
  * receive, link poll, events), minus the serial rings, so the checks can see the core. */
 #include <stdbool.h>
 #include <stddef.h>
 #include <stdint.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -37,7 +41,8 @@ int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size);
 
 #define BYTE_QUEUE 8192u
 #define HOST_WINDOW 8u
-#define MAX_VIRTUAL_MS 4000u /* per input: keeps one execution short */
+#define MAX_VIRTUAL_MS 6000u /* per input: keeps one execution short */
+static const double kStepsPerRev = 200.0 * 32.0 * 180.0;
 
 typedef struct byte_queue {
   uint8_t bytes[BYTE_QUEUE];
@@ -54,6 +59,7 @@ static struct {
 } pending[256];
 static size_t pending_head, pending_count;
 static uint32_t virtual_ms;
+static bool trace;
 
 static const uint8_t kCommands[] = {
     GP_MSG_IDENTIFY, GP_MSG_GET_STATUS, GP_MSG_CONFIG_GET, GP_MSG_CONFIG_SET,
@@ -109,6 +115,11 @@ static void checked_deliver(void* user, uint8_t type, uint8_t seq, const uint8_t
   if (answer->payload[0] != seq || answer->payload[1] > GP_STATUS_INTERNAL) abort();
   if (answer->payload[1] == GP_STATUS_INTERNAL) abort(); /* the firmware says it has a bug */
   const uint8_t status = answer->payload[1];
+  if (trace)
+    fprintf(stderr, "t=%u ms %s (%zu bytes) -> %s bad_field %u; homed %u%u homing %u fault %u\n",
+            rig_firmware_now_ms(&fw), gp_message_name(type), len, gp_status_name(status),
+            answer->payload[2], fw.core.axis[0].homed, fw.core.axis[1].homed, fw.core.homing_mask,
+            fw.core.fault);
   const gp_message_desc* desc = gp_find_message(type);
   if ((desc == NULL || desc->kind != GP_KIND_COMMAND) && status != GP_STATUS_UNKNOWN_MESSAGE) abort();
   if (status != GP_STATUS_OK && answer->length != 3) abort(); /* a refusal carries no body */
@@ -190,8 +201,13 @@ static void start(void) {
   sim_axis_params params[RIG_AXIS_COUNT];
   for (int axis = 0; axis < (int)RIG_AXIS_COUNT; ++axis) {
     sim_axis_params_default(&params[axis], axis);
-    /* The index a little way off the start angle: homing takes tens of virtual ms, not seconds. */
-    params[axis].index_deg = params[axis].start_deg + 0.02;
+    /* A coarser, well-damped table with its index near the start angle (the firmware is told
+     * the same step count below, as a host would over the protocol): homing both axes takes
+     * under a virtual second instead of several, so a few virtual seconds per input reach
+     * moves, triggers and faults. */
+    params[axis].steps_per_rev = kStepsPerRev;
+    params[axis].index_deg = params[axis].start_deg + 0.05;
+    params[axis].damping_ratio = 0.7;
   }
   memset(&board, 0, sizeof board);
   sim_board_init(&board, params);
@@ -200,6 +216,15 @@ static void start(void) {
 
   memset(&fw, 0, sizeof fw);
   rig_core_init(&fw.core, &board.port);
+  for (uint8_t axis = 0; axis < RIG_AXIS_COUNT; ++axis) {
+    const char* why = NULL;
+    if (rig_core_config_set(&fw.core, RIG_CONFIG_SETTLE_WINDOW, axis, 4, &why) != RIG_CONFIG_OK ||
+        rig_core_config_set(&fw.core, RIG_CONFIG_STEPS_PER_REV, axis, (int32_t)kStepsPerRev, &why) != RIG_CONFIG_OK ||
+        rig_core_config_set(&fw.core, RIG_CONFIG_HOME_SPEED, axis, 48000, &why) != RIG_CONFIG_OK) {
+      fprintf(stderr, "fuzz set-up: config refused: %s\n", why ? why : "?");
+      abort();
+    }
+  }
   gp_link_config config;
   memset(&config, 0, sizeof config);
   config.tx = mcu_tx;
@@ -238,6 +263,7 @@ static void send_command(uint8_t type, const uint8_t* payload, size_t len) {
 }
 
 int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+  trace = getenv("FUZZ_TRACE") != NULL;
   start();
   size_t at = 0;
   while (at < size) {

@@ -42,7 +42,7 @@ def move(mask, mode, flags, psi, phi):
     return cmd(MOVE, struct.pack("<BBBii", mask, mode, flags, psi, phi))
 
 
-home_both = cmd(HOME, b"\x03") + run(256) * 3
+home_both = cmd(HOME, b"\x03") + run(256) * 9
 put("firmware_dispatch", "identify_status", cmd(IDENTIFY) + cmd(STATUS))
 put("firmware_dispatch", "home_move_trigger",
     home_both + cmd(STATUS) + move(3, 0, 1, 2000, -1500) + run(256) * 2 + cmd(STATUS) +
