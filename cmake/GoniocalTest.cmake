@@ -1,6 +1,9 @@
 # goniocal_add_gtest(NAME AREA SOURCES... [LIBS ...] [TIMEOUT s] [LABELS ...] [RESOURCE_LOCK ...])
 # Each test case becomes a CTest test named AREA.Suite.Case, so `ctest -R AREA` runs one area.
 include(GoogleTest)
+# Sanitizer builds run several times slower: their presets scale every test's TIMEOUT (never an
+# assertion) by this factor.
+set(GONIOCAL_TEST_TIMEOUT_SCALE 1 CACHE STRING "Factor applied to every test's TIMEOUT")
 set(GONIOCAL_TEST_AREAS protocol firmware qemu emulator solver spot camera chessboard e2e resume flash fault fuzz link cli acquisition)
 
 function(goniocal_add_gtest name area)
@@ -11,6 +14,7 @@ function(goniocal_add_gtest name area)
   if(NOT ARG_TIMEOUT)
     set(ARG_TIMEOUT 120)
   endif()
+  math(EXPR ARG_TIMEOUT "${ARG_TIMEOUT} * ${GONIOCAL_TEST_TIMEOUT_SCALE}")
   add_executable(${name} ${ARG_SOURCES})
   goniocal_warnings(${name})
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main GTest::gmock)
@@ -33,6 +37,7 @@ function(goniocal_add_script_test name area)
   if(NOT ARG_TIMEOUT)
     set(ARG_TIMEOUT 300)
   endif()
+  math(EXPR ARG_TIMEOUT "${ARG_TIMEOUT} * ${GONIOCAL_TEST_TIMEOUT_SCALE}")
   add_test(NAME ${area}.${name} COMMAND ${ARG_COMMAND})
   set_tests_properties(${area}.${name} PROPERTIES TIMEOUT ${ARG_TIMEOUT} LABELS "${area};${ARG_LABELS}")
 endfunction()
