@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <ctime>
 #include <fstream>
 #include <iostream>
 #include <map>
@@ -45,6 +46,15 @@ constexpr auto kPrimeTimeout = 300ms;   // the throw-away frame after a stream s
 constexpr double kExpectedCentroidNoisePx = 0.06;  // the published experiment's residual RMS
 
 uint64_t now_ns() { return static_cast<uint64_t>(camera::host_time_ns()); }
+
+std::string utc_now() {
+  const std::time_t t = std::time(nullptr);
+  std::tm tm{};
+  gmtime_r(&t, &tm);
+  char text[32];
+  std::strftime(text, sizeof text, "%Y-%m-%dT%H:%M:%SZ", &tm);
+  return text;
+}
 
 __attribute__((format(printf, 1, 2))) std::string fmt(const char* format, ...) {
   char text[512];
@@ -105,6 +115,7 @@ class SpotPredictor {
 
 // One reason a position must be taken again; after RunOptions::max_attempts it stops the run.
 struct Retry {
+  std::string cause;  // short key for run_stats.json
   std::string why;
   bool camera_suspect = false;  // the camera, not the rig, may be the cause
 };
@@ -117,6 +128,8 @@ class Session {
   RunSummary run();
 
  private:
+  RunSummary measure_all();
+  void write_stats(const std::string& started, const std::string& ended, const std::string& reason) const;
   void log(const std::string& line) const {
     if (options_.log) options_.log(line);
     else std::fprintf(stderr, "%s\n", line.c_str());
@@ -138,7 +151,7 @@ class Session {
   Shot shoot(uint32_t after_count, const PlannedPosition& position);
   gp_triggered_event await_trigger(uint32_t after_count, const PlannedPosition& position);
   camera::Frame await_frame();
-  void recover(const std::string& what, int attempt);
+  void recover(const std::string& cause, const std::string& what, int attempt);
   void prime_stream();
   void keep_frame(const PlannedPosition& position, const camera::Frame& frame);
   [[noreturn]] void stop_for_person(const std::string& what);
@@ -223,6 +236,7 @@ void Session::connect_rig() {
 }
 
 void Session::connect_camera() {
+  if (camera_) summary_.camera_reopens++;
   camera_.reset();  // release the old one's control channel before taking it again
   camera_ = camera::open_camera(options_.camera);
   const camera::CameraInfo info = camera_->info();
@@ -320,14 +334,14 @@ gp_triggered_event Session::await_trigger(uint32_t after_count, const PlannedPos
     auto event = rig_->wait_event(
         [](const link::Event& e) { return e.type == GP_MSG_EVENT_TRIGGERED || e.type == GP_MSG_EVENT_FAULT; },
         std::chrono::duration_cast<std::chrono::milliseconds>(kMoveTimeout));
-    if (!event) throw Retry{"no trigger event within " + std::to_string(kMoveTimeout.count()) + " s"};
+    if (!event) throw Retry{"no_trigger", "no trigger event within " + std::to_string(kMoveTimeout.count()) + " s"};
     if (event->type == GP_MSG_EVENT_FAULT) {
       const auto& fault = std::get<gp_fault_event>(event->data);
       // A table that did not settle in time is worth another try; a limit, an E-stop or a
       // driver fault needs a person.
       if (fault.cause == GP_FAULT_SETTLE_TIMEOUT) {
         rig_->clear_fault();
-        throw Retry{"the table did not settle in time (fault cleared)"};
+        throw Retry{"settle_timeout", "the table did not settle in time (fault cleared)"};
       }
       stop_for_person("the rig faulted at position " + std::to_string(position.index));
     }
@@ -338,7 +352,7 @@ gp_triggered_event Session::await_trigger(uint32_t after_count, const PlannedPos
 
 camera::Frame Session::await_frame() {
   auto frame = camera_->next_frame(kFrameTimeout);
-  if (!frame) throw Retry{"the camera delivered no frame for the trigger", true};
+  if (!frame) throw Retry{"no_frame", "the camera delivered no frame for the trigger", true};
   return std::move(*frame);
 }
 
@@ -390,7 +404,7 @@ Observation Session::measure(const PlannedPosition& position) {
 
   if (!predicted) {  // search the tiles until the spot shows, then centre on it
     for (size_t i = 1; !shot.spot.has_centre(); ++i) {
-      if (i == tiles.size()) throw Retry{"no spot anywhere on the sensor (is the LED on and in view?)"};
+      if (i == tiles.size()) throw Retry{"spot_not_found", "no spot anywhere on the sensor (is the LED on and in view?)"};
       configure_roi(Eigen::Vector2d(tiles[i].x, tiles[i].y), search_tile_);
       rig_->trigger();
       shot = shoot(trigger_count_, position);
@@ -417,7 +431,7 @@ Observation Session::measure(const PlannedPosition& position) {
         predictor_.clear_correction();
       }
       if (spot.flags & vision::spot_saturated) exposure_us_ *= 0.5;
-      throw Retry{"spot not usable (" + why + ")"};
+      throw Retry{"spot_unusable", "spot not usable (" + why + ")"};
     }
     const camera::ExposureStep step = camera::next_exposure(exposure_us_, spot, shot.frame.full_scale());
     if (!step.settled && !step.at_limit) {
@@ -489,8 +503,9 @@ void Session::keep_frame(const PlannedPosition& position, const camera::Frame& f
 
 // Between attempts: a lost link is reopened by RigLink itself; a lost camera is reopened here,
 // with back-off, since a GigE camera that rebooted comes back under the same id.
-void Session::recover(const std::string& what, int attempt) {
+void Session::recover(const std::string& cause, const std::string& what, int attempt) {
   summary_.attempts_redone++;
+  summary_.retries[cause]++;
   log("retry " + std::to_string(attempt) + ": " + what);
   std::this_thread::sleep_for(std::chrono::milliseconds(100 << std::min(attempt, 5)));
 }
@@ -525,6 +540,60 @@ void Session::start_pass(int pass) {
 }
 
 RunSummary Session::run() {
+  const std::string started = utc_now();
+  try {
+    RunSummary summary = measure_all();
+    write_stats(started, "completed", "");
+    return summary;
+  } catch (const Error& e) {
+    if (journal_) write_stats(started, "stopped", e.what());  // no journal: nothing happened
+    throw;
+  }
+}
+
+// run_stats.json: what each session of this run went through, appended session by session.
+void Session::write_stats(const std::string& started, const std::string& ended, const std::string& reason) const {
+  const auto path = options_.directory / "run_stats.json";
+  json all = {{"sessions", json::array()}};
+  if (std::ifstream in(path); in) {
+    json before = json::parse(in, nullptr, false);
+    if (before.is_object() && before.contains("sessions") && before["sessions"].is_array()) all = before;
+  }
+  json session = {{"started_utc", started},
+                  {"ended_utc", utc_now()},
+                  {"ended", ended},
+                  {"reason", reason},
+                  {"resumed", options_.resume},
+                  {"positions_planned", summary_.positions_planned},
+                  {"positions_kept", summary_.positions_kept},
+                  {"positions_measured", summary_.positions_measured},
+                  {"attempts_redone", summary_.attempts_redone},
+                  {"retries", summary_.retries},
+                  {"camera_reopens", summary_.camera_reopens}};
+  if (rig_) {
+    const link::LinkHealth h = rig_->health();
+    session["link"] = {{"frames_received", h.host.frames_received}, {"frames_sent", h.host.frames_sent},
+                       {"crc_errors", h.host.crc_errors},           {"framing_errors", h.host.framing_errors},
+                       {"retransmits", h.host.retransmits},         {"duplicates", h.host.duplicates},
+                       {"out_of_order", h.host.out_of_order},       {"resets", h.host.resets},
+                       {"sessions", h.sessions},                    {"reconnects", h.reconnects}};
+  }
+  if (camera_) {
+    const camera::StreamStats c = camera_->stats();
+    session["camera"] = {{"frames", c.frames},           {"failed_frames", c.failed_frames},
+                         {"timeouts", c.timeouts},       {"underruns", c.underruns},
+                         {"missing_packets", c.missing_packets}, {"resent_packets", c.resent_packets},
+                         {"lost_frame_ids", c.lost_frame_ids}};
+  }
+  all["sessions"].push_back(session);
+  try {
+    io::write_file_atomically(path, all.dump(2) + "\n");
+  } catch (const Error& e) {
+    log(std::string("run_stats.json not written: ") + e.what());  // never hide the real outcome
+  }
+}
+
+RunSummary Session::measure_all() {
   if (options_.on_pass.empty() && !::isatty(STDIN_FILENO)) {
     for (size_t i = 0; i < plan_.passes.size(); ++i) {
       if (!plan_.passes[i].prompt.empty()) {
@@ -573,7 +642,7 @@ RunSummary Session::run() {
                                              "); the journal is consistent; fix the cause and run goniocal run --resume " +
                                              options_.directory.string());
         }
-        recover(r.why, attempt);
+        recover(r.cause, r.why, attempt);
         if (r.camera_suspect && attempt >= 2) {
           // A camera that stays silent may stream to a dead host: a GigE camera keeps the stream
           // destination (and control) of a host that was killed until its heartbeat times out.
@@ -590,7 +659,7 @@ RunSummary Session::run() {
           throw Error(e.kind(), std::string(e.what()) + "; the journal is consistent: run goniocal run --resume " +
                                     options_.directory.string() + " once the rig and camera answer again");
         }
-        recover(e.what(), attempt);
+        recover(e.kind() == ErrorKind::communication ? "link" : "camera", e.what(), attempt);
         if (e.kind() == ErrorKind::device) {
           try {
             connect_camera();

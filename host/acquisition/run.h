@@ -3,12 +3,15 @@
 // journal the firmware's latched angles with the spot. Then solve, export and report.
 //
 // The run directory holds everything: plan.json, rig.json (the rig and camera identity),
-// journal (append-only), observations.csv, RESULT.json and the exports. --resume continues a
+// journal (append-only), observations.csv, RESULT.json and the exports, and run_stats.json: one
+// entry per session (completed or stopped) with the positions measured, the retries by cause
+// and the link's and camera's counters. --resume continues a
 // run from its journal: every completed position is kept once, the interrupted one is redone.
 #pragma once
 
 #include <filesystem>
 #include <functional>
+#include <map>
 #include <string>
 
 #include "acquisition/plan.h"
@@ -34,6 +37,8 @@ struct RunSummary {
   size_t positions_measured = 0;  // this session
   size_t positions_kept = 0;      // from the journal of an earlier session
   size_t attempts_redone = 0;     // positions tried again (lost frame, no spot, link retry)
+  std::map<std::string, size_t> retries;  // attempts_redone by cause (see run_stats.json)
+  size_t camera_reopens = 0;
   double max_drift_px = 0;        // largest zero-position spot drift
   std::filesystem::path result;   // RESULT.json
 };

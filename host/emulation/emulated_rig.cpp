@@ -82,6 +82,12 @@ Scene load_scene(const std::string& path) {
         }
         scene.truth.points.push_back(point);
       }
+    } else if (key == "drift_px_per_hour") {
+      if (!value.is_array() || value.size() != 2 || !value[0].is_number() || !value[1].is_number() ||
+          !std::isfinite(value[0].get<double>()) || !std::isfinite(value[1].get<double>())) {
+        bad(path, "'drift_px_per_hour' must be an array of 2 finite numbers [du, dv]");
+      }
+      scene.drift_px_per_hour = {value[0].get<double>(), value[1].get<double>()};
     } else if (key == "lit") {
       if (!value.is_string()) bad(path, "'lit' must be a point id");
       scene.lit_point = value.get<std::string>();
@@ -126,7 +132,10 @@ void EmulatedRig::on_trigger(const sim::TriggerEvent& event) {
   where.phi_deg = event.from_index_deg[1];
   double uv[2];
   std::optional<SpotInView> spot;
-  if (!lit.empty() && calib::predict_observation(truth_, where, uv)) spot = SpotInView{uv[0], uv[1]};
+  if (!lit.empty() && calib::predict_observation(truth_, where, uv)) {
+    const double hours = static_cast<double>(event.info.tick) / SIM_TICK_HZ / 3600.0;
+    spot = SpotInView{uv[0] + scene_.drift_px_per_hour[0] * hours, uv[1] + scene_.drift_px_per_hour[1] * hours};
+  }
   // Angles rounded to 0.01 deg name the scene: far coarser than the settle window, far finer
   // than any grid step.
   const auto key = std::hash<std::string>{}(lit + "@" + std::to_string(std::lround(where.psi_deg * 100)) + "," +

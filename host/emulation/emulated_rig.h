@@ -21,10 +21,14 @@ namespace goniocal::emulation {
 struct Scene {
   calib::SimulationConfig truth;  // camera, intrinsics, rotation_deg, t_rc_mm, points
   std::string lit_point;          // the LED that is on; "" = the first
+  // Thermal drift of camera, table or LED over a night: the spot moves this far per hour of the
+  // emulator's (virtual) time, the same at every angle, as a camera turning on its mount would.
+  Eigen::Vector2d drift_px_per_hour = Eigen::Vector2d::Zero();
 };
 
 // Reads a scene file (JSON: {"intrinsics": {ax...}, "rotation_deg": [x,y,z], "t_rc_mm": [x,y,z],
-// "points": [{"id", "distance_m", "direction": [x,y,z]}], "lit": "id"}); absent keys keep the
+// "points": [{"id", "distance_m", "direction": [x,y,z]}], "lit": "id", "drift_px_per_hour": [du,dv]});
+// absent keys keep the
 // defaults. Throws Error(bad_input) naming the file and key.
 Scene load_scene(const std::string& path);
 

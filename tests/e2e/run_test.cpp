@@ -3,12 +3,15 @@
 // hardware-trigger mode), solved and compared with the emulator's ground truth.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <nlohmann/json.hpp>
 
 #include "acquisition/journal.h"
+#include "acquisition/plan.h"
+#include "acquisition/run.h"
 #include "calib/result.h"
 #include "calib/rotary_solver.h"
 #include "calib/simulate.h"
@@ -28,30 +31,34 @@ std::vector<std::string> with(std::vector<std::string> a, const std::vector<std:
   return a;
 }
 
+// The published experiment as a user runs it: the default plan (-12..12 deg in 1-degree steps on
+// both axes, serpentine, zero revisits), every frame kept.
 TEST(RunEndToEnd, AGridIsMeasuredSolvedAndMatchesTheGroundTruth) {
   TempDir dir;
   testing::EmulatedRigProcess rig(dir);
   const std::string run_dir = (dir / "run").string();
-  std::ofstream(dir / "plan.json") << R"({"psi": {"from_deg": -10, "to_deg": 10, "step_deg": 2},
-                                         "phi": {"from_deg": -10, "to_deg": 10, "step_deg": 2},
-                                         "keep_frames": true})";
-  auto r = run_command(with(rig.run_args(run_dir), {(dir / "plan.json").string()}), 600s);
+  std::ofstream(dir / "plan.json") << R"({"keep_frames": true})";
+  auto r = run_command(with(rig.run_args(run_dir), {(dir / "plan.json").string()}), 900s);
   ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
 
   const calib::CalibrationResult ours = calib::read_result_json(dir / "run" / "RESULT.json");
   const calib::CalibrationResult truth = calib::read_result_json(rig.truth);
-  EXPECT_EQ(ours.n_observations, 121u);
-  for (const char* name : {"ax", "ay", "u0", "v0", "k1", "p1", "p2"}) {
-    const size_t k = static_cast<size_t>(*model::intrinsic_index(name));
+  EXPECT_EQ(ours.n_observations, 625u);
+  size_t checked = 0;
+  for (size_t k = 0; k < ours.intrinsics.size(); ++k) {
+    const std::string name(model::kIntrinsicNames[k]);
+    if (std::find(ours.held.begin(), ours.held.end(), name) != ours.held.end()) continue;  // b1: degenerate, held
     ASSERT_TRUE(std::isfinite(ours.std[k]) && ours.std[k] > 0) << name;
     EXPECT_LT(std::abs(ours.intrinsics[k] - truth.intrinsics[k]), 3 * ours.std[k])
         << name << ": " << ours.intrinsics[k] << " vs truth " << truth.intrinsics[k] << " sigma " << ours.std[k];
+    ++checked;
   }
+  EXPECT_GE(checked, 10u) << "ax ay u0 v0 k1 k2 k3 p1 p2 b2 at least";
 
   // The reported sigma is what a simulation of the same grid at the same centroid noise predicts.
   calib::SimulationConfig sim;
-  sim.psi = {-10, 10, 2};
-  sim.phi = {-10, 10, 2};
+  sim.psi = {-12, 12, 1};
+  sim.phi = {-12, 12, 1};
   sim.noise_px = std::sqrt((ours.rms_u_px * ours.rms_u_px + ours.rms_v_px * ours.rms_v_px) / 2);
   const calib::Simulation simulated = calib::simulate(sim);
   calib::ObservationSet set{"simulated", simulated.observations};
@@ -87,9 +94,19 @@ TEST(RunEndToEnd, AGridIsMeasuredSolvedAndMatchesTheGroundTruth) {
   EXPECT_NEAR(measured["v"].get<double>() + y0, last.v, 1e-6);
 
   for (const char* file : {"RESULT-paper.json", "camera.yaml", "camera.cameramodel", "observations.csv",
-                           "report/report.md", "plan.json", "rig.json", "camera.json"}) {
+                           "report/report.md", "plan.json", "rig.json", "camera.json", "run_stats.json"}) {
     EXPECT_TRUE(std::filesystem::exists(dir / "run" / file)) << file;
   }
+  // What the session went through, for the person reading it in the morning.
+  std::ifstream stats_file(dir / "run" / "run_stats.json");
+  const nlohmann::json stats = nlohmann::json::parse(stats_file);
+  ASSERT_EQ(stats["sessions"].size(), 1u);
+  const nlohmann::json& session = stats["sessions"][0];
+  EXPECT_EQ(session["ended"], "completed");
+  EXPECT_EQ(session["positions_measured"].get<size_t>(), journal.observations.size());
+  EXPECT_EQ(session["positions_planned"].get<size_t>(), journal.observations.size());
+  EXPECT_GE(session["camera"]["frames"].get<size_t>(), journal.observations.size());
+  EXPECT_GT(session["link"]["frames_received"].get<size_t>(), journal.observations.size());
 }
 
 // Beyond the published method: two LEDs at measured distances as two passes of one run, the
@@ -128,6 +145,56 @@ TEST(RunEndToEnd, TwoLedsAtTwoDistancesMakeTheCameraOffsetObservable) {
       << "ignoring a 5 mm offset must bias the published model's focal length";
 }
 
+// A night's thermal drift: the emulated spot wanders at a constant rate in (virtual) time. The
+// zero revisits see it, and the drift correction takes it out before the solve; the same journal
+// solved without the correction fits markedly worse.
+TEST(RunEndToEnd, ZeroRevisitsMeasureTheDriftAndTheCorrectionRemovesIt) {
+  TempDir dir;
+  std::ofstream(dir / "scene.json") << R"({"drift_px_per_hour": [80, 40]})";
+  std::ofstream(dir / "plan.json") << R"({"psi": {"from_deg": -9, "to_deg": 9, "step_deg": 3},
+      "phi": {"from_deg": -9, "to_deg": 9, "step_deg": 3}, "revisit_zero_every": 6, "correct_drift": true})";
+  testing::EmulatedRigProcess rig(dir, {"--scene", (dir / "scene.json").string()});
+  auto r = run_command(with(rig.run_args((dir / "run").string()), {(dir / "plan.json").string()}), 600s);
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+
+  // The zero revisits move along the drift's direction, away from the first one.
+  const acquisition::JournalContents journal = acquisition::read_journal(dir / "run" / "journal");
+  std::vector<const acquisition::Observation*> zeros;
+  for (const auto& o : journal.observations) {
+    if (o.kind == acquisition::PositionKind::zero_revisit) zeros.push_back(&o);
+  }
+  ASSERT_GE(zeros.size(), 8u);
+  const double du = zeros.back()->u - zeros.front()->u, dv = zeros.back()->v - zeros.front()->v;
+  EXPECT_GT(std::hypot(du, dv), 0.5) << "the drift did not show in the zero revisits";
+  EXPECT_NEAR(dv / du, 0.5, 0.1) << "drift direction (" << du << ", " << dv << ")";
+  for (size_t k = 1; k < zeros.size(); ++k) {
+    EXPECT_GE(zeros[k]->u - zeros[k - 1]->u, -0.1) << "zero revisit " << k << " went back against the drift";
+  }
+  EXPECT_NE(r.err.find("(corrected)"), std::string::npos) << r.err;
+
+  const calib::CalibrationResult corrected = calib::read_result_json(dir / "run" / "RESULT.json");
+  const calib::CalibrationResult truth = calib::read_result_json(rig.truth);
+  for (const char* name : {"ax", "ay", "u0", "v0"}) {
+    const size_t k = static_cast<size_t>(*model::intrinsic_index(name));
+    EXPECT_LT(std::abs(corrected.intrinsics[k] - truth.intrinsics[k]), 3 * corrected.std[k])
+        << name << ": " << corrected.intrinsics[k] << " vs truth " << truth.intrinsics[k] << " sigma " << corrected.std[k];
+  }
+
+  // The same journal without the correction.
+  const auto uncorrected_dir = dir / "uncorrected";
+  std::filesystem::create_directories(uncorrected_dir);
+  std::filesystem::copy_file(dir / "run" / "journal", uncorrected_dir / "journal");
+  acquisition::Plan plan = acquisition::load_plan((dir / "run" / "plan.json").string());
+  plan.correct_drift = false;
+  acquisition::solve_run_directory(uncorrected_dir, plan, [](const std::string&) {});
+  const calib::CalibrationResult uncorrected = calib::read_result_json(uncorrected_dir / "RESULT.json");
+  const double rms_corrected = std::hypot(corrected.rms_u_px, corrected.rms_v_px);
+  const double rms_uncorrected = std::hypot(uncorrected.rms_u_px, uncorrected.rms_v_px);
+  std::printf("drift over the run (%.3f, %.3f) px; residual RMS %.4f px corrected, %.4f px uncorrected\n", du, dv,
+              rms_corrected, rms_uncorrected);
+  EXPECT_GT(rms_uncorrected, 2 * rms_corrected);
+}
+
 TEST(RunEndToEnd, ADryRunPrintsThePlanAndMovesNothing) {
   auto r = run_command({GONIOCAL_CLI, "run", "--dry-run"}, 60s);
   ASSERT_EQ(r.exit_code, 0) << r.err;
@@ -145,6 +212,12 @@ TEST(RunEndToEnd, ARigFaultStopsTheRunWithInstructionsAndKeepsTheJournal) {
   const acquisition::JournalContents journal = acquisition::read_journal(dir / "run" / "journal");
   ASSERT_FALSE(journal.notes.empty());
   EXPECT_EQ(journal.notes.back().kind, "fault");
+  std::ifstream stats_file(dir / "run" / "run_stats.json");
+  const nlohmann::json stats = nlohmann::json::parse(stats_file);
+  ASSERT_EQ(stats["sessions"].size(), 1u);
+  EXPECT_EQ(stats["sessions"][0]["ended"], "stopped");
+  EXPECT_NE(stats["sessions"][0]["reason"].get<std::string>().find("--resume"), std::string::npos);
+  EXPECT_EQ(stats["sessions"][0]["positions_measured"].get<size_t>(), journal.observations.size());
 }
 
 }  // namespace
