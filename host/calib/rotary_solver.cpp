@@ -9,7 +9,6 @@
 #include <ceres/ceres.h>
 
 #include <Eigen/Geometry>
-#include <Eigen/SVD>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -221,32 +220,12 @@ Covariances covariances(ceres::Problem& problem, State& s, ModelKind kind, doubl
   return c;
 }
 
-// Correlation of ax and b1 from the problem's Jacobian (tangent space), with columns scaled to
-// unit norm so the conditioning test is unit-free. NaN when the normal matrix is singular.
-// (ceres::Covariance would refuse a singular matrix with a log line; this is a question, not an error.)
+// Correlation of ax and b1 from the problem's Jacobian (tangent space; the intrinsics have no
+// manifold here, so their columns are 0..10). NaN when the normal matrix is singular.
 double correlation_ax_b1(ceres::Problem& problem, State& s) {
-  ceres::Problem::EvaluateOptions evaluate;
-  problem.GetParameterBlocks(&evaluate.parameter_blocks);
-  // Put the intrinsics first so their tangent columns are 0..10 (no manifold on them here).
-  std::stable_partition(evaluate.parameter_blocks.begin(), evaluate.parameter_blocks.end(),
-                        [&](double* block) { return block == s.intrinsics.data(); });
-  ceres::CRSMatrix crs;
-  problem.Evaluate(evaluate, nullptr, nullptr, nullptr, &crs);
-  Eigen::MatrixXd j = Eigen::MatrixXd::Zero(crs.num_rows, crs.num_cols);
-  for (int row = 0; row < crs.num_rows; ++row)
-    for (int k = crs.rows[static_cast<size_t>(row)]; k < crs.rows[static_cast<size_t>(row) + 1]; ++k)
-      j(row, crs.cols[static_cast<size_t>(k)]) = crs.values[static_cast<size_t>(k)];
-  std::vector<Eigen::Index> kept;
-  for (Eigen::Index col = 0; col < j.cols(); ++col)
-    if (j.col(col).norm() > 0) kept.push_back(col);
-  if (kept.size() < 11 || kept[model::ax] != model::ax || kept[model::b1] != model::b1) return std::nan("");
-  Eigen::MatrixXd scaled(j.rows(), static_cast<Eigen::Index>(kept.size()));
-  for (size_t c = 0; c < kept.size(); ++c) scaled.col(static_cast<Eigen::Index>(c)) = j.col(kept[c]).normalized();
-  const Eigen::JacobiSVD<Eigen::MatrixXd> svd(scaled.transpose() * scaled, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  const Eigen::VectorXd sv = svd.singularValues();
-  if (!(sv(sv.size() - 1) > 1e-13 * sv(0))) return std::nan("");
-  const Eigen::MatrixXd inverse = svd.matrixV() * sv.cwiseInverse().asDiagonal() * svd.matrixU().transpose();
-  return inverse(model::ax, model::b1) / std::sqrt(inverse(model::ax, model::ax) * inverse(model::b1, model::b1));
+  const Eigen::MatrixXd corr = tangent_correlations(problem, {s.intrinsics.data()});
+  if (corr.rows() < model::kIntrinsicCount) return std::nan("");
+  return corr(model::ax, model::b1);
 }
 
 std::string format(const char* fmt, double a, double b = 0) {

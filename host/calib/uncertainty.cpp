@@ -1,6 +1,10 @@
 #include "calib/uncertainty.h"
 
+#include <ceres/ceres.h>
+
 #include <Eigen/QR>
+#include <Eigen/SVD>
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -85,6 +89,43 @@ double predicted_angular_error_arcsec(const model::Intrinsics& intrinsics, const
   // A unit ray's small change is perpendicular to it, so its length is the angle.
   const double mean_variance = (relative * covariance * relative.transpose()).trace() / static_cast<double>(n);
   return std::sqrt(std::max(mean_variance, 0.0)) * 180.0 / M_PI * 3600.0;
+}
+
+Eigen::MatrixXd tangent_correlations(ceres::Problem& problem, const std::vector<double*>& blocks_first) {
+  ceres::Problem::EvaluateOptions evaluate;
+  problem.GetParameterBlocks(&evaluate.parameter_blocks);
+  std::stable_partition(evaluate.parameter_blocks.begin(), evaluate.parameter_blocks.end(), [&](double* block) {
+    return std::find(blocks_first.begin(), blocks_first.end(), block) != blocks_first.end();
+  });
+  std::stable_sort(evaluate.parameter_blocks.begin(),
+                   evaluate.parameter_blocks.begin() + static_cast<std::ptrdiff_t>(blocks_first.size()),
+                   [&](double* a, double* b) {
+                     return std::find(blocks_first.begin(), blocks_first.end(), a) <
+                            std::find(blocks_first.begin(), blocks_first.end(), b);
+                   });
+  ceres::CRSMatrix crs;
+  problem.Evaluate(evaluate, nullptr, nullptr, nullptr, &crs);
+  Eigen::MatrixXd j = Eigen::MatrixXd::Zero(crs.num_rows, crs.num_cols);
+  for (int row = 0; row < crs.num_rows; ++row)
+    for (int k = crs.rows[static_cast<size_t>(row)]; k < crs.rows[static_cast<size_t>(row) + 1]; ++k)
+      j(row, crs.cols[static_cast<size_t>(k)]) = crs.values[static_cast<size_t>(k)];
+  std::vector<Eigen::Index> kept;
+  for (Eigen::Index col = 0; col < j.cols(); ++col)
+    if (j.col(col).norm() > 0) kept.push_back(col);
+  if (kept.empty()) return {};
+  Eigen::MatrixXd scaled(j.rows(), static_cast<Eigen::Index>(kept.size()));
+  for (size_t c = 0; c < kept.size(); ++c) scaled.col(static_cast<Eigen::Index>(c)) = j.col(kept[c]).normalized();
+  const Eigen::JacobiSVD<Eigen::MatrixXd> svd(scaled.transpose() * scaled, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  const Eigen::VectorXd sv = svd.singularValues();
+  if (!(sv(sv.size() - 1) > 1e-13 * sv(0))) return {};
+  const Eigen::MatrixXd inverse = svd.matrixV() * sv.cwiseInverse().asDiagonal() * svd.matrixU().transpose();
+  Eigen::MatrixXd out = Eigen::MatrixXd::Constant(j.cols(), j.cols(), std::nan(""));
+  for (size_t a = 0; a < kept.size(); ++a)
+    for (size_t b = 0; b < kept.size(); ++b) {
+      const auto ia = static_cast<Eigen::Index>(a), ib = static_cast<Eigen::Index>(b);
+      out(kept[a], kept[b]) = inverse(ia, ib) / std::sqrt(inverse(ia, ia) * inverse(ib, ib));
+    }
+  return out;
 }
 
 }  // namespace goniocal::calib

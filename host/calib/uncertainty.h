@@ -3,8 +3,13 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <vector>
 
 #include "calib/result.h"
+
+namespace ceres {
+class Problem;
+}
 
 namespace goniocal::calib {
 
@@ -20,5 +25,12 @@ void fill_uncertainty(CalibrationResult& result, const IntrinsicsCovariance& int
 // the intrinsics' covariance alone (first-order propagation through model::unproject).
 double predicted_angular_error_arcsec(const model::Intrinsics& intrinsics, const IntrinsicsCovariance& covariance,
                                       const CameraSpec& camera);
+
+// Correlations of a Ceres problem's free parameters (tangent space, the blocks in `blocks`' order
+// first, then the rest), from its Jacobian with columns scaled to unit norm so the test is
+// unit-free. Columns that are identically zero (parameters nothing depends on) get NaN. Empty
+// when J^T J is singular to 1e-13 relative: a question for degeneracy tests (is b1 separable
+// from ax?), where ceres::Covariance would refuse with a log line.
+Eigen::MatrixXd tangent_correlations(ceres::Problem& problem, const std::vector<double*>& blocks_first);
 
 }  // namespace goniocal::calib

@@ -1,9 +1,22 @@
-// Zhang's calibration from detected chessboard views (OpenCV calibrateCamera on the sorted
-// corners, 5-coefficient radial-tangential model), with per-view residuals and outlier views
-// flagged and left out, handed back as the same CalibrationResult the rotary-table solver
-// produces (so RESULT.json, the exports and the report are shared). The OpenCV model maps onto
-// goniocal's: ax=fx, ay=fy, u0=cx, v0=cy, k1 k2 k3 as is, p1 = OpenCV p2, p2 = OpenCV p1,
-// b1 = b2 = 0 (held).
+// Zhang's calibration from detected chessboard views, handed back as the same CalibrationResult
+// the rotary-table solver produces (so RESULT.json, the exports, `goniocal compare` and the report
+// are shared).
+//
+// Two solvers on the same views:
+//   ceres   (default) OpenCV's calibrateCamera as the start, then a Ceres bundle adjustment of
+//           goniocal's own camera model (model/camera_model.h: ax ay u0 v0 k1 k2 k3 p1 p2 b1 b2)
+//           and every view's pose; b1 / b2 held, or (allow_b) freed only when the data separate
+//           them (the rotary solver's degeneracy test); std from the covariance scaled by SSR / (m - n).
+//   opencv  calibrateCamera alone (5-coefficient radial-tangential model), std from OpenCV
+//           (4.6 inflates them by about sqrt(2)). Kept for comparison.
+// The OpenCV model maps onto goniocal's: ax=fx, ay=fy, u0=cx, v0=cy, k1 k2 k3 as is,
+// p1 = OpenCV p2, p2 = OpenCV p1, b1 = b2 = 0.
+// Outlier views (RMS beyond outlier_ratio x the median and 0.3 px) are flagged, left out of the
+// solve and re-posed under the final camera so their residuals are still reported.
+//
+// Entry point for callers (CLI, the run loop): fill CalibrationView per detected image, call
+// calibrate_zhang; write result with calib::write_result_json and the plots with
+// report::write_report (the chessboard figures are chosen from the residual ids "view:corner").
 #pragma once
 
 #include <string>
@@ -20,25 +33,42 @@ struct CalibrationView {
   std::vector<DetectedCorner> corners;
 };
 
+enum class ZhangSolver { ceres, opencv };
+
 struct ZhangOptions {
+  ZhangSolver solver = ZhangSolver::ceres;
   // A view whose RMS exceeds this many times the median view RMS (and 0.3 px) is an outlier.
   double outlier_ratio = 3.0;
+  // ceres: b1 / b2 are held at 0 unless allow_b; then each is freed only while its correlation
+  // with another free parameter stays below b_max_correlation and the normal equations are
+  // regular (b1 x_n rescales u like ax does, so on board views it is nearly always held; a b1
+  // that slips past the test trades against ax, which is why it is off by default).
+  bool allow_b = false;
+  double b_max_correlation = 0.999;
+  // Camera data for RESULT.json's camera{} (0 when unknown; the solve does not need them).
+  double pixel_pitch_um = 0;
+  double focal_mm = 0;
 };
 
 struct ViewFit {
   std::string name;
-  double rms_px = 0;  // per point
+  double rms_px = 0;  // per point (Euclidean)
   bool outlier = false;
+  cv::Vec3d rvec, tvec_mm;  // board (mm) to camera frame, OpenCV's convention
 };
 
 struct ZhangCalibration {
   calib::CalibrationResult result;
-  std::vector<ViewFit> views;
+  std::vector<ViewFit> views;  // the usable views, in input order
 };
 
-// Throws Error(bad_input) for views of different sizes, Error(solve_failed) with fewer than 3
-// usable views or when OpenCV's solve fails.
+// Throws Error(bad_input) naming the views for views of different sizes, Error(solve_failed)
+// with fewer than 3 usable views (naming the ones left out) or when the solve fails,
+// Error(usage) when the board has no square size.
 ZhangCalibration calibrate_zhang(const std::vector<CalibrationView>& views, const BoardSpec& board,
                                  const ZhangOptions& options = {});
+
+// "ceres" / "opencv"; throws Error(usage) naming the text.
+ZhangSolver parse_zhang_solver(const std::string& text);
 
 }  // namespace goniocal::chessboard

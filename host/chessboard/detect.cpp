@@ -328,6 +328,9 @@ std::string BoardSpec::text() const {
   std::ostringstream s;
   if (improved) {
     s << "improved:" << improved_board.cols << "x" << improved_board.rows << ":" << improved_board.square_mm;
+  } else if (charuco) {
+    s << "charuco:" << charuco_board.cols << "x" << charuco_board.rows << ":" << charuco_board.square_mm << ":"
+      << charuco_board.marker_mm << ":" << charuco_board.dictionary;
   } else {
     s << "plain:" << plain_board.inner_cols << "x" << plain_board.inner_rows;
     if (plain_board.square_mm > 0) s << ":" << plain_board.square_mm;
@@ -337,11 +340,18 @@ std::string BoardSpec::text() const {
 
 BoardSpec parse_board_spec(const std::string& text) {
   auto fail = [&] {
-    return Error(ErrorKind::usage, "--board: expected improved[:COLSxROWS[:SQUARE_MM]] or "
-                                   "plain:COLSxROWS[:SQUARE_MM], got '" + text + "'");
+    return Error(ErrorKind::usage, "--board: expected improved[:COLSxROWS[:SQUARE_MM]], "
+                                   "plain:COLSxROWS[:SQUARE_MM] or charuco:COLSxROWS:SQUARE_MM:MARKER_MM[:DICT], got '" +
+                                   text + "'");
   };
   BoardSpec spec;
   std::string kind = text.substr(0, text.find(':'));
+  if (kind == "charuco") {
+    spec.improved = false;
+    spec.charuco = true;
+    spec.charuco_board = parse_charuco_board(text.size() > kind.size() ? text.substr(kind.size() + 1) : "", "--board");
+    return spec;
+  }
   if (kind != "improved" && kind != "plain") throw fail();
   spec.improved = kind == "improved";
   std::string rest = text.size() > kind.size() ? text.substr(kind.size() + 1) : "";
@@ -392,6 +402,7 @@ Detection detect_board(const cv::Mat& image, const BoardSpec& board, const Detec
     image.convertTo(grey8, CV_8U, 255.0 / std::max(1.0, max_value));
   }
   if (board.improved) return detect_improved(grey, grey8, board.improved_board, options);
+  if (board.charuco) return detect_charuco(grey, grey8, board.charuco_board, options);
   return detect_plain(grey, board.plain_board, options);
 }
 

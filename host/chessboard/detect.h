@@ -27,19 +27,24 @@ namespace goniocal::chessboard {
 
 enum class Refinement { forstner, edge_model };
 
-// Which board to look for: "improved[:COLSxROWS[:SQUARE_MM]]" (squares, default 6x5:40) or
-// "plain:COLSxROWS[:SQUARE_MM]" (inner corners).
+// Which board to look for: "improved[:COLSxROWS[:SQUARE_MM]]" (squares, default 6x5:40),
+// "plain:COLSxROWS[:SQUARE_MM]" (inner corners) or
+// "charuco:COLSxROWS:SQUARE_MM:MARKER_MM[:DICT]" (squares; DICT e.g. DICT_4X4_50, the default).
 struct BoardSpec {
   bool improved = true;
+  bool charuco = false;  // then improved is false
   ImprovedBoard improved_board;
   PlainBoard plain_board;
+  CharucoBoard charuco_board;
   std::string text() const;
   int corner_count() const {
-    return improved ? improved_board.corner_count() : plain_board.corner_count();
+    return improved ? improved_board.corner_count() : charuco ? charuco_board.corner_count() : plain_board.corner_count();
   }
-  double square_mm() const { return improved ? improved_board.square_mm : plain_board.square_mm; }
+  double square_mm() const {
+    return improved ? improved_board.square_mm : charuco ? charuco_board.square_mm : plain_board.square_mm;
+  }
   cv::Point2d corner(int id) const {
-    return improved ? improved_board.corner(id) : plain_board.corner(id);
+    return improved ? improved_board.corner(id) : charuco ? charuco_board.corner(id) : plain_board.corner(id);
   }
 };
 // Throws Error(usage) naming the text.
@@ -61,8 +66,11 @@ struct DetectedBar {
   cv::RotatedRect rect;
 };
 
+// ChArUco boards may be partly hidden: `ok` with the corners that were seen (at least 4, each
+// with its absolute id), `partial` when some are missing.
 struct Detection {
   bool ok = false;
+  bool partial = false;
   std::string reason;  // why not, when !ok ("" when ok)
   std::vector<DetectedCorner> corners;  // sorted by id when ok
   std::optional<DetectedCorner> origin;

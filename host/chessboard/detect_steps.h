@@ -12,6 +12,7 @@ namespace goniocal::chessboard {
 struct Detection;
 struct DetectorOptions;
 struct PlainBoard;
+struct CharucoBoard;
 
 // --- shared helpers -------------------------------------------------------------------------
 inline cv::Point2d apply_homography(const cv::Matx33d& h, cv::Point2d p) {
@@ -28,6 +29,10 @@ inline double patch_mean(const cv::Mat& grey, cv::Point2d p, int r) {
 
 // --- plain_detect.cpp -----------------------------------------------------------------------
 Detection detect_plain(const cv::Mat& grey, const PlainBoard& board, const DetectorOptions& options);
+
+// --- charuco.cpp ----------------------------------------------------------------------------
+Detection detect_charuco(const cv::Mat& grey, const cv::Mat& grey8, const CharucoBoard& board,
+                         const DetectorOptions& options);
 
 // --- bars.cpp -------------------------------------------------------------------------------
 struct BarCandidate {

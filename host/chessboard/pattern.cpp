@@ -157,21 +157,26 @@ PageSize parse_page_size(const std::string& text) {
               "--page: expected A3, A4 or WIDTHxHEIGHT in millimetres, got '" + text + "'");
 }
 
-PagedBoard place_on_page(const ImprovedBoard& board, PageSize page) {
-  board.validate();
-  cv::Rect2d ext = board.extent();
-  double need_w = ext.width * board.square_mm + 2 * kPageMarginMm;
-  double need_h = ext.height * board.square_mm + 2 * kPageMarginMm;
+PageSize turn_page_to_fit(double width_mm, double height_mm, PageSize page, const std::string& what) {
+  const double need_w = width_mm + 2 * kPageMarginMm, need_h = height_mm + 2 * kPageMarginMm;
   double w = std::max(page.width_mm, page.height_mm), h = std::min(page.width_mm, page.height_mm);
   if (need_w > w || need_h > h) std::swap(w, h);  // try portrait
   if (need_w > w || need_h > h) {
-    char buf[200];
+    char buf[240];
     std::snprintf(buf, sizeof buf,
-                  "pattern: the board needs %.1f x %.1f mm (margins included) and does not fit "
-                  "a %.1f x %.1f mm page; choose a smaller --square-mm or a larger --page",
-                  need_w, need_h, page.width_mm, page.height_mm);
+                  "pattern: %s needs %.1f x %.1f mm (margins included) and does not fit "
+                  "a %.1f x %.1f mm page; choose smaller squares or a larger --page",
+                  what.c_str(), need_w, need_h, page.width_mm, page.height_mm);
     throw Error(ErrorKind::bad_input, buf);
   }
+  return {w, h};
+}
+
+PagedBoard place_on_page(const ImprovedBoard& board, PageSize page) {
+  board.validate();
+  cv::Rect2d ext = board.extent();
+  const PageSize turned = turn_page_to_fit(ext.width * board.square_mm, ext.height * board.square_mm, page, "the board");
+  const double w = turned.width_mm, h = turned.height_mm;
   PagedBoard paged{board, w, h, {}};
   cv::Point2d ext_centre(ext.x + ext.width / 2, ext.y + ext.height / 2);
   paged.board_origin_mm = cv::Point2d(w / 2, h / 2) - ext_centre * board.square_mm;

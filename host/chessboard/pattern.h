@@ -19,6 +19,7 @@
 #pragma once
 
 #include <array>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -82,6 +83,32 @@ struct PlainBoard {
   void validate() const;
 };
 
+// A ChArUco board as OpenCV's aruco module (4.6) lays it out, in board units (squares, y down,
+// origin at the top-left outer corner): cols x rows squares, square (c, r) black when c and r
+// have the same parity (top-left black), an ArUco marker of side marker_mm centred in every white
+// square, marker ids 0, 1, ... row-major over the white squares; inner corner (c, r), c = 1..cols-1,
+// r = 1..rows-1, has id (r-1)*(cols-1) + (c-1) (OpenCV's chessboardCorners order). The markers
+// make every corner's id absolute, so a partly hidden board still numbers its visible corners.
+struct CharucoBoard {
+  int cols = 5;
+  int rows = 7;
+  double square_mm = 40.0;
+  double marker_mm = 30.0;
+  std::string dictionary = "DICT_4X4_50";  // one of OpenCV's predefined dictionaries
+
+  int corner_count() const { return (cols - 1) * (rows - 1); }
+  int marker_count() const { return (cols * rows) / 2; }
+  cv::Point2d corner(int id) const {
+    return {static_cast<double>(id % (cols - 1) + 1), static_cast<double>(id / (cols - 1) + 1)};
+  }
+  // Throws Error(bad_input) for fewer than 3x3 squares, a marker that does not fit its square, an
+  // unknown dictionary or one with fewer markers than the board needs.
+  void validate() const;
+};
+// Parses "COLSxROWS:SQUARE_MM:MARKER_MM[:DICT]" and validates; throws Error(usage) naming
+// `option` and the text.
+CharucoBoard parse_charuco_board(const std::string& text, const std::string& option);
+
 // What a renderer needs to draw a board: its black polygons (whose edges are the only places
 // where the colour changes), the white paper it is printed on, and the exact colour function.
 struct PrintedShape {
@@ -92,9 +119,11 @@ struct PrintedShape {
   cv::Point2d origin;
   bool (*is_black)(const void* board, cv::Point2d p) = nullptr;
   const void* board = nullptr;  // the board `is_black` reads; must outlive the shape
+  std::shared_ptr<const void> keep_alive;  // owns what `board` points to, when the shape made it
 };
 PrintedShape printed_shape(const ImprovedBoard& board);
 PrintedShape printed_shape(const PlainBoard& board);
+PrintedShape printed_shape(const CharucoBoard& board);  // owns its marker bits
 
 // Where the board sits on a page.
 struct PagedBoard {
@@ -116,6 +145,10 @@ struct PageSize {
 };
 PageSize parse_page_size(const std::string& text);
 
+// The page (landscape, else portrait) that holds `width_mm` x `height_mm` of content plus the
+// printer margins; throws Error(bad_input) naming `what` and both sizes when neither fits.
+PageSize turn_page_to_fit(double width_mm, double height_mm, PageSize page, const std::string& what);
+
 // Centres the board on the page, turning the page to landscape or portrait as needed.
 // Throws Error(bad_input) when the board does not fit, with both sizes in the message.
 PagedBoard place_on_page(const ImprovedBoard& board, PageSize page);
@@ -123,5 +156,11 @@ PagedBoard place_on_page(const ImprovedBoard& board, PageSize page);
 std::string pattern_svg(const PagedBoard& paged);
 std::string pattern_json(const PagedBoard& paged);
 std::string pattern_pdf(const PagedBoard& paged);
+
+// A ChArUco board centred on a page: SVG in millimetres, and JSON with corners [{id, x_mm, y_mm}]
+// in OpenCV's ids, markers [{id, corners_mm}], squares, sizes and dictionary. Throws
+// Error(bad_input) when it does not fit the page.
+std::string charuco_svg(const CharucoBoard& board, PageSize page);
+std::string charuco_json(const CharucoBoard& board, PageSize page);
 
 }  // namespace goniocal::chessboard

@@ -216,6 +216,32 @@ bool CameraView::pixel_to_board(cv::Point2d pixel, cv::Point2d& board) const {
   return true;
 }
 
+ModelCameraView::ModelCameraView(const model::Intrinsics& intrinsics, cv::Vec3d rvec, cv::Vec3d tvec, double square_mm)
+    : intrinsics_(intrinsics), translation_(tvec), square_mm_(square_mm) {
+  cv::Rodrigues(rvec, rotation_);
+}
+
+bool ModelCameraView::board_to_pixel(cv::Point2d board, cv::Point2d& pixel) const {
+  const cv::Vec3d p = rotation_ * cv::Vec3d(board.x * square_mm_, board.y * square_mm_, 0.0) + translation_;
+  double uv[2];
+  if (!model::project(intrinsics_.data(), p.val, uv)) return false;
+  pixel = {uv[0], uv[1]};
+  return true;
+}
+
+bool ModelCameraView::pixel_to_board(cv::Point2d pixel, cv::Point2d& board) const {
+  Eigen::Vector3d ray;
+  if (!model::unproject(intrinsics_, pixel.x, pixel.y, &ray)) return false;
+  const cv::Matx33d rt = rotation_.t();
+  const cv::Vec3d dir = rt * cv::Vec3d(ray.x(), ray.y(), ray.z()), origin = -(rt * translation_);
+  if (std::abs(dir[2]) < 1e-12) return false;
+  const double s = -origin[2] / dir[2];
+  if (!(s > 0)) return false;
+  const cv::Vec3d p = origin + s * dir;
+  board = {p[0] / square_mm_, p[1] / square_mm_};
+  return true;
+}
+
 cv::Matx33d make_board_homography(cv::Rect2d extent, cv::Point2d centre, double scale,
                                   double roll_deg, double tilt_deg, double tilt_axis_deg,
                                   double focal_px) {

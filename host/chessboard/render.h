@@ -11,6 +11,7 @@
 #include <opencv2/core.hpp>
 
 #include "chessboard/pattern.h"
+#include "model/camera_model.h"
 
 namespace goniocal::chessboard {
 
@@ -53,6 +54,22 @@ class CameraView : public BoardView {
 
  private:
   PinholeCamera cam_;
+  cv::Matx33d rotation_;
+  cv::Vec3d translation_;
+  double square_mm_;
+};
+
+// A camera of goniocal's own model (model/camera_model.h, b1 and b2 included) looking at the
+// board: the ground truth for calibrations on that model.
+class ModelCameraView : public BoardView {
+ public:
+  // rvec/tvec: board frame (mm) to camera frame, OpenCV's convention.
+  ModelCameraView(const model::Intrinsics& intrinsics, cv::Vec3d rvec, cv::Vec3d tvec, double square_mm);
+  bool board_to_pixel(cv::Point2d board, cv::Point2d& pixel) const override;
+  bool pixel_to_board(cv::Point2d pixel, cv::Point2d& board) const override;
+
+ private:
+  model::Intrinsics intrinsics_;
   cv::Matx33d rotation_;
   cv::Vec3d translation_;
   double square_mm_;

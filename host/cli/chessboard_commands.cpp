@@ -14,6 +14,7 @@
 #include "cli/commands.h"
 #include "io/atomic_file.h"
 #include "io/error.h"
+#include "report/report.h"
 
 namespace goniocal::cli {
 
@@ -25,6 +26,7 @@ void add_pattern_command(CLI::App& app, int& exit_code) {
     int rows = 5, cols = 6;
     double square_mm = 40.0;
     std::string page = "A3";
+    std::string charuco;
     bool pdf = false;
   };
   auto opts = std::make_shared<Options>();
@@ -42,7 +44,24 @@ void add_pattern_command(CLI::App& app, int& exit_code) {
   cmd->add_option("--page", opts->page, "A3, A4 or WIDTHxHEIGHT in mm (turned to fit)")
       ->capture_default_str();
   cmd->add_flag("--pdf", opts->pdf, "also write a PDF beside the SVG");
+  cmd->add_option("--charuco", opts->charuco,
+                  "write a ChArUco board instead: COLSxROWS:SQUARE_MM:MARKER_MM[:DICT] (squares; DICT e.g. "
+                  "DICT_4X4_50, the default); corner ids as OpenCV numbers them");
   cmd->callback([opts, &exit_code] {
+    if (!opts->charuco.empty()) {
+      if (opts->pdf) throw Error(ErrorKind::usage, "--pdf: not available with --charuco (print the SVG)");
+      const chessboard::CharucoBoard board = chessboard::parse_charuco_board(opts->charuco, "--charuco");
+      const chessboard::PageSize page = chessboard::parse_page_size(opts->page);
+      std::filesystem::path svg = opts->output;
+      std::filesystem::path json = svg.parent_path() / (svg.stem().string() + ".json");
+      io::write_file_atomically(svg, chessboard::charuco_svg(board, page));
+      io::write_file_atomically(json, chessboard::charuco_json(board, page));
+      std::printf("wrote %s and %s (ChArUco %dx%d squares of %g mm, markers %g mm %s, %d corners)\n", svg.c_str(),
+                  json.c_str(), board.cols, board.rows, board.square_mm, board.marker_mm, board.dictionary.c_str(),
+                  board.corner_count());
+      exit_code = 0;
+      return;
+    }
     chessboard::ImprovedBoard board{opts->cols, opts->rows, opts->square_mm};
     chessboard::PagedBoard paged =
         chessboard::place_on_page(board, chessboard::parse_page_size(opts->page));
@@ -99,6 +118,7 @@ nlohmann::ordered_json detection_json(const std::string& image, const chessboard
   }
   j["bars"] = bars;
   if (det.order_ambiguous) j["order_ambiguous"] = true;
+  if (det.partial) j["partial"] = true;
   if (!det.note.empty()) j["note"] = det.note;
   j["milliseconds"] = millis;
   return j;
@@ -116,8 +136,8 @@ void add_detect_command(CLI::App& parent, int& exit_code) {
   auto* cmd = parent.add_subcommand("detect", "Find and number the board's corners in images");
   cmd->add_option("images", opts->images, "image files (8- or 16-bit grey or colour)")->required();
   cmd->add_option("--board", opts->board,
-                  "improved[:COLSxROWS[:SQUARE_MM]] (squares) or plain:COLSxROWS[:SQUARE_MM] "
-                  "(inner corners)")
+                  "improved[:COLSxROWS[:SQUARE_MM]] (squares), plain:COLSxROWS[:SQUARE_MM] "
+                  "(inner corners) or charuco:COLSxROWS:SQUARE_MM:MARKER_MM[:DICT] (squares)")
       ->capture_default_str();
   cmd->add_option("--refinement", opts->refinement, "sub-pixel method: edge or forstner")
       ->capture_default_str();
@@ -182,21 +202,40 @@ void add_calibrate_command(CLI::App& parent, int& exit_code) {
     std::vector<std::string> images;
     std::string board = "improved";
     std::string output = "RESULT.json";
+    std::string solver = "ceres";
+    std::string report;
+    bool no_report = false, free_b = false;
+    double pixel_pitch_um = 0, focal_mm = 0;
     std::string export_opencv, export_mrcal;
     bool json = false;
   };
   auto opts = std::make_shared<Options>();
   auto* cmd = parent.add_subcommand(
-      "calibrate", "Zhang calibration from board images: RESULT.json like the rotary solver's");
+      "calibrate", "Zhang calibration from board images: RESULT.json like the rotary solver's, and its report");
   cmd->add_option("images", opts->images, "image files of the board")->required();
   cmd->add_option("--board", opts->board, "as for detect; the square size is needed")
       ->capture_default_str();
   cmd->add_option("-o,--output", opts->output, "RESULT.json to write")->capture_default_str();
+  cmd->add_option("--solver", opts->solver,
+                  "ceres: bundle adjustment of goniocal's camera model (OpenCV's solve as the start); "
+                  "opencv: calibrateCamera alone, for comparison")
+      ->capture_default_str();
+  cmd->add_flag("--free-b", opts->free_b,
+                "ceres: try b1 and b2 free (each held when the views cannot separate it from the other parameters)");
+  cmd->add_option("--report", opts->report, "directory for the plots and report.md (default: report/ beside RESULT.json)");
+  cmd->add_flag("--no-report", opts->no_report, "write no plots");
+  cmd->add_option("--pixel-pitch-um", opts->pixel_pitch_um, "pixel pitch, for RESULT.json's camera (optional)");
+  cmd->add_option("--focal-mm", opts->focal_mm, "nominal focal length, for RESULT.json's camera (optional)");
   cmd->add_option("--export-opencv", opts->export_opencv, "also write an OpenCV FileStorage YAML");
   cmd->add_option("--export-mrcal", opts->export_mrcal, "also write a mrcal .cameramodel");
   cmd->add_flag("--json", opts->json, "print RESULT.json to stdout too");
   cmd->callback([opts, &exit_code] {
     chessboard::BoardSpec board = chessboard::parse_board_spec(opts->board);
+    chessboard::ZhangOptions options;
+    options.solver = chessboard::parse_zhang_solver(opts->solver);
+    options.allow_b = opts->free_b;
+    options.pixel_pitch_um = opts->pixel_pitch_um;
+    options.focal_mm = opts->focal_mm;
     std::vector<chessboard::CalibrationView> views;
     std::vector<std::string> skipped;
     for (const std::string& path : opts->images) {
@@ -204,11 +243,19 @@ void add_calibrate_command(CLI::App& parent, int& exit_code) {
       chessboard::Detection det = chessboard::detect_board(image, board);
       if (!det.ok) {
         skipped.push_back(path + ": " + det.reason);
+        std::fprintf(stderr, "view skipped: %s: %s\n", path.c_str(), det.reason.c_str());
         continue;
       }
       views.push_back({std::filesystem::path(path).filename().string(), image.size(), det.corners});
     }
-    chessboard::ZhangCalibration cal = chessboard::calibrate_zhang(views, board);
+    chessboard::ZhangCalibration cal;
+    try {
+      cal = chessboard::calibrate_zhang(views, board, options);
+    } catch (const Error& e) {
+      std::string text = e.what();
+      for (const std::string& s : skipped) text += "; skipped " + s;
+      throw Error(e.kind(), text);
+    }
     calib::CalibrationResult& result = cal.result;
     for (const std::string& s : skipped) result.warnings.push_back("view skipped: " + s);
     if (!opts->export_opencv.empty() || !opts->export_mrcal.empty()) {
@@ -218,17 +265,24 @@ void add_calibrate_command(CLI::App& parent, int& exit_code) {
       if (!opts->export_mrcal.empty()) calib::export_mrcal_cameramodel(result, fit, opts->export_mrcal);
     }
     calib::write_result_json(opts->output, result);
+    std::string report_line;
+    if (!opts->no_report) {
+      const std::filesystem::path dir =
+          opts->report.empty() ? std::filesystem::path(opts->output).parent_path() / "report" : std::filesystem::path(opts->report);
+      const report::ReportFiles files = report::write_report(result, dir);
+      report_line = "wrote " + files.summary.string() + " (" + std::to_string(files.plots.size()) + " plots)\n";
+    }
     if (opts->json) {
       std::fputs(calib::result_to_json(result).c_str(), stdout);
     } else {
-      std::printf("zhang: %zu views (%zu skipped), fx %.3f fy %.3f cx %.3f cy %.3f k1 %.5f, RMS u %.4f v %.4f px\n",
-                  views.size(), skipped.size(), result.intrinsics[model::ax], result.intrinsics[model::ay],
-                  result.intrinsics[model::u0], result.intrinsics[model::v0], result.intrinsics[model::k1],
-                  result.rms_u_px, result.rms_v_px);
+      std::printf("%s: %zu views (%zu skipped), ax %.3f ay %.3f u0 %.3f v0 %.3f k1 %.5f, RMS u %.4f v %.4f px\n",
+                  result.model.c_str(), views.size(), skipped.size(), result.intrinsics[model::ax],
+                  result.intrinsics[model::ay], result.intrinsics[model::u0], result.intrinsics[model::v0],
+                  result.intrinsics[model::k1], result.rms_u_px, result.rms_v_px);
       for (const auto& v : cal.views) {
         std::printf("  %s: RMS %.4f px%s\n", v.name.c_str(), v.rms_px, v.outlier ? " (outlier, left out)" : "");
       }
-      std::printf("wrote %s\n", opts->output.c_str());
+      std::printf("wrote %s\n%s", opts->output.c_str(), report_line.c_str());
     }
     exit_code = 0;
   });

@@ -11,6 +11,7 @@
 #include "io/atomic_file.h"
 #include "io/error.h"
 #include "report/plot.h"
+#include "report/view_plots.h"
 
 namespace goniocal::report {
 namespace {
@@ -160,7 +161,8 @@ cv::Mat focal_distance_plot(const CalibrationResult& r) {
   return c.image();
 }
 
-std::string summary_markdown(const CalibrationResult& r, const std::vector<std::string>& plots) {
+std::string summary_markdown(const CalibrationResult& r, const std::vector<std::string>& plots,
+                             const std::vector<ViewSummary>& views) {
   std::ostringstream md;
   md << "# Calibration report\n\n";
   md << "Source: `" << r.source << "`; model **" << r.model << "**; camera " << r.camera.width << "x" << r.camera.height
@@ -202,6 +204,13 @@ std::string summary_markdown(const CalibrationResult& r, const std::vector<std::
        << " positions) is predicted to " << format_number(r.cross_validation->outer_ring_rms_px, 3) << " px ("
        << format_number(r.cross_validation->outer_ring_rms_arcsec, 3) << " arcsec) per coordinate.\n\n";
   }
+  if (!views.empty()) {
+    md << "## Views\n\n| # | view | corners | RMS px | |\n| ---: | --- | ---: | ---: | --- |\n";
+    for (size_t k = 0; k < views.size(); ++k)
+      md << "| " << k << " | " << views[k].name << " | " << views[k].corners << " | " << format_number(views[k].rms_px, 3)
+         << " | " << (views[k].rejected ? "outlier, left out" : "") << " |\n";
+    md << "\n";
+  }
   md << "## Plots\n\n";
   for (const auto& p : plots) md << "![" << p << "](" << p << ")\n\n";
   return md.str();
@@ -221,8 +230,11 @@ ReportFiles write_report(const CalibrationResult& r, const std::filesystem::path
     files.plots.push_back(directory / name);
     names.push_back(name);
   };
-  emit("spots.png", spots_plot(r));
+  const std::vector<ViewSummary> views = view_summaries(r);
+  if (views.empty()) emit("spots.png", spots_plot(r));
+  else emit("coverage.png", coverage_plot(r, views));
   emit("residuals_image.png", residuals_image_plot(r));
+  if (!views.empty()) emit("view_rms.png", view_rms_plot(views));
   const bool table_angles = !r.residuals.empty() && std::all_of(r.residuals.begin(), r.residuals.end(), [](const auto& o) {
     return std::isfinite(o.psi_deg) && std::isfinite(o.phi_deg);
   });
@@ -231,7 +243,7 @@ ReportFiles write_report(const CalibrationResult& r, const std::filesystem::path
   emit("uncertainty.png", uncertainty_plot(r));
   if (r.per_point_fits.size() >= 2) emit("focal_vs_distance.png", focal_distance_plot(r));
   files.summary = directory / "report.md";
-  io::write_file_atomically(files.summary, summary_markdown(r, names));
+  io::write_file_atomically(files.summary, summary_markdown(r, names, views));
   return files;
 }
 

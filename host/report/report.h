@@ -14,7 +14,8 @@ struct ReportFiles {
   std::vector<std::filesystem::path> plots;  // PNGs, in the order the summary shows them
 };
 
-// Writes into `directory` (created if missing): spots.png, residuals_image.png,
+// Writes into `directory` (created if missing): spots.png (board-view results, whose residual ids
+// are "view:corner": coverage.png and view_rms.png instead, and a table of views), residuals_image.png,
 // residuals_table.png (when the observations have table angles), distortion.png,
 // uncertainty.png, focal_vs_distance.png (multi-distance sets) and report.md.
 ReportFiles write_report(const calib::CalibrationResult& result, const std::filesystem::path& directory);

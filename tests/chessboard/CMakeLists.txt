@@ -7,3 +7,5 @@ goniocal_add_gtest(chessboard_plain_test chessboard SOURCES plain_test.cpp LIBS 
 goniocal_add_gtest(chessboard_cli_test chessboard SOURCES cli_test.cpp
   LIBS goniocal_chessboard nlohmann_json::nlohmann_json)
 add_dependencies(chessboard_cli_test goniocal)
+goniocal_add_gtest(chessboard_charuco_test chessboard SOURCES charuco_test.cpp
+  LIBS goniocal_chessboard nlohmann_json::nlohmann_json)

@@ -23,7 +23,8 @@ struct CommandResult {
 };
 
 CommandResult goniocal(const std::string& args) {
-  std::string cmd = std::string(GONIOCAL_BINARY_DIR) + "/host/cli/goniocal " + args + " 2>/dev/null";
+  std::string cmd = std::string(GONIOCAL_BINARY_DIR) + "/host/cli/goniocal " + args +
+                    (args.find("2>") == std::string::npos ? " 2>/dev/null" : "");
   CommandResult r;
   FILE* p = popen(cmd.c_str(), "r");
   if (!p) return r;
@@ -110,6 +111,34 @@ TEST_F(Cli, CalibrateWritesTheSolverResultKeys) {
   EXPECT_TRUE(j.contains("residuals"));
   EXPECT_TRUE(j.contains("rms_px"));
   EXPECT_TRUE(fs::exists(dir / "cam.yaml"));
+  // The report beside RESULT.json: the board-view figures instead of the table's.
+  for (const char* plot : {"coverage.png", "residuals_image.png", "view_rms.png", "distortion.png", "uncertainty.png", "report.md"})
+    EXPECT_TRUE(fs::exists(dir / "report" / plot)) << plot;
+  EXPECT_FALSE(fs::exists(dir / "report" / "residuals_table.png"));
+  // OpenCV's solve on the same views, compared with one command.
+  fs::path opencv = dir / "OPENCV.json";
+  r = goniocal("chessboard calibrate" + files + " --solver opencv --no-report -o " + opencv.string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  r = goniocal("compare --json " + result.string() + " " + opencv.string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  auto c = nlohmann::json::parse(r.out);
+  EXPECT_GT(c["n_samples"].get<int>(), 0);
+  EXPECT_LT(c["rms_px"].get<double>(), 1.0);
+}
+
+TEST_F(Cli, CalibrateErrorsNameTheFiles) {
+  std::ofstream(dir / "notes.png") << "not an image";
+  cv::imwrite((dir / "blank.png").string(), cv::Mat(600, 800, CV_8UC1, cv::Scalar(128)));
+  CommandResult r = goniocal("chessboard calibrate " + (dir / "notes.png").string() + " -o " + (dir / "x.json").string() +
+                             " 2>&1 >/dev/null");
+  EXPECT_EQ(r.code, 3);
+  EXPECT_NE(r.out.find("notes.png"), std::string::npos) << r.out;
+  r = goniocal("chessboard calibrate " + (dir / "blank.png").string() + " -o " + (dir / "x.json").string() + " 2>&1 >/dev/null");
+  EXPECT_EQ(r.code, 8);
+  EXPECT_NE(r.out.find("0 usable views of 0"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("skipped " + (dir / "blank.png").string() + ": no board"), std::string::npos) << r.out;
+  r = goniocal("chessboard calibrate " + (dir / "blank.png").string() + " --solver lm -o " + (dir / "x.json").string());
+  EXPECT_EQ(r.code, 2);
 }
 
 }  // namespace
