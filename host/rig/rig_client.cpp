@@ -192,7 +192,22 @@ MoveResult RigClient::move(const MoveRequest& request, bool wait) {
   }
   if (m.axis_mask == 0) throw Error(ErrorKind::usage, "move: give a target for psi and/or phi");
   link_->clear_events();
-  link_->move(m);
+  try {
+    link_->move(m);
+  } catch (const link::CommandRefused& e) {
+    if (e.status() != GP_STATUS_OUT_OF_LIMITS) throw;
+    // The reply names the field, not the axis: say which target lies outside which limits.
+    std::string which;
+    for (uint8_t axis = 0; axis < 2; ++axis) {
+      if (!(m.axis_mask & (1u << axis))) continue;
+      const int32_t lo = config_get("soft_limit_min", axis), hi = config_get("soft_limit_max", axis);
+      if (m.mode == GP_MOVE_ABSOLUTE && m.target[axis] >= lo && m.target[axis] <= hi) continue;
+      which += (which.empty() ? "" : "; ") + axis_name(axis) + " target " + std::to_string(m.target[axis]) +
+               " counts" + (m.mode == GP_MOVE_RELATIVE ? " (relative)" : "") + ", soft limits " + std::to_string(lo) +
+               " .. " + std::to_string(hi);
+    }
+    throw link::CommandRefused(e.command(), e.status(), e.bad_field(), std::string(e.what()) + ": " + which);
+  }
   MoveResult result;
   if (!wait) return result;
   result.settled = decode(wait_for(GP_MSG_EVENT_SETTLED)).settled;
@@ -245,7 +260,13 @@ int32_t RigClient::config_get(const std::string& name, std::optional<uint8_t> ax
 }
 
 int32_t RigClient::config_set(const std::string& name, int32_t value, std::optional<uint8_t> axis) {
-  return link_->config_set(param_id(name, axis), value);
+  try {
+    return link_->config_set(param_id(name, axis), value);
+  } catch (const link::CommandRefused& e) {
+    throw link::CommandRefused(e.command(), e.status(), e.bad_field(),
+                               std::string(e.what()) + ": " + name + (axis ? " (" + axis_name(*axis) + ")" : "") +
+                                   " = " + std::to_string(value));
+  }
 }
 
 int RigClient::subscribe(std::function<void(const RigEvent&)> handler) {

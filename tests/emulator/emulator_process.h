@@ -28,6 +28,26 @@ struct GroundTruthRow {
   double from_index_deg[2] = {0, 0};
 };
 
+// One command to an emulator's control socket (goniocal-emulator or goniocal-rig-emulator);
+// returns its answer line ("ok ..." / "error ...").
+inline std::string control_request(const std::string& socket_path, const std::string& command) {
+  int fd = ::socket(AF_UNIX, SOCK_STREAM, 0);
+  sockaddr_un addr{};
+  addr.sun_family = AF_UNIX;
+  std::strncpy(addr.sun_path, socket_path.c_str(), sizeof addr.sun_path - 1);
+  if (::connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0) {
+    ::close(fd);
+    throw std::runtime_error("cannot connect to " + socket_path);
+  }
+  const std::string line = command + "\n";
+  (void)::send(fd, line.data(), line.size(), MSG_NOSIGNAL);
+  std::string reply;
+  char c;
+  while (::recv(fd, &c, 1, 0) == 1 && c != '\n') reply += c;
+  ::close(fd);
+  return reply;
+}
+
 class EmulatorProcess {
  public:
   explicit EmulatorProcess(std::vector<std::string> extra_args = {}) {
@@ -79,23 +99,7 @@ class EmulatorProcess {
   const std::string& tcp() const { return tcp_; }  // "tcp://127.0.0.1:PORT" with --tcp
 
   // One control-socket command; returns the emulator's answer line ("ok ..." / "error ...").
-  std::string control(const std::string& command) const {
-    int fd = ::socket(AF_UNIX, SOCK_STREAM, 0);
-    sockaddr_un addr{};
-    addr.sun_family = AF_UNIX;
-    std::strncpy(addr.sun_path, control_.c_str(), sizeof addr.sun_path - 1);
-    if (::connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0) {
-      ::close(fd);
-      throw std::runtime_error("cannot connect to " + control_);
-    }
-    const std::string line = command + "\n";
-    (void)::send(fd, line.data(), line.size(), MSG_NOSIGNAL);
-    std::string reply;
-    char c;
-    while (::recv(fd, &c, 1, 0) == 1 && c != '\n') reply += c;
-    ::close(fd);
-    return reply;
-  }
+  std::string control(const std::string& command) const { return control_request(control_, command); }
 
   std::vector<GroundTruthRow> ground_truth() const {
     std::ifstream in(ground_truth_);

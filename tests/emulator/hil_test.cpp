@@ -7,35 +7,12 @@
 #include <nlohmann/json.hpp>
 #include <thread>
 
-#include "emulator_process.h"
-#include "rig/rig_client.h"
+#include "hil_helpers.h"
 
 namespace goniocal::emulator_test {
 namespace {
 
 using std::chrono::milliseconds;
-
-std::unique_ptr<rig::RigClient> connect(const EmulatorProcess& emulator) {
-  link::LinkOptions options;
-  options.connect_timeout = milliseconds(5000);
-  return rig::RigClient::open(emulator.pty(), options);
-}
-
-nlohmann::json plant(const EmulatorProcess& emulator) {
-  const std::string reply = emulator.control("status");
-  EXPECT_EQ(reply.rfind("ok ", 0), 0u) << reply;
-  return nlohmann::json::parse(reply.substr(3));
-}
-
-// Waits for the next FAULT event (skipping others).
-std::optional<rig::FaultReport> wait_fault(rig::RigClient& rig, milliseconds timeout = milliseconds(20000)) {
-  const auto deadline = std::chrono::steady_clock::now() + timeout;
-  while (std::chrono::steady_clock::now() < deadline) {
-    auto event = rig.next_event(milliseconds(100));
-    if (event && event->fault) return event->fault;
-  }
-  return std::nullopt;
-}
 
 // After a fault the motors stop: no axis reports motion and the plant's motors take no steps.
 void expect_motion_stopped(rig::RigClient& rig, const EmulatorProcess& emulator) {

@@ -16,12 +16,16 @@
 #include <cstdio>
 #include <cstring>
 #include <map>
+#include <future>
 #include <mutex>
 #include <random>
 #include <sstream>
 #include <stdexcept>
+#include <thread>
 
 extern "C" {
+#include "goniocal/protocol/messages.h"
+#include "goniocal/protocol/wire.h"
 #include "rig/firmware.h"
 }
 
@@ -66,13 +70,32 @@ struct Emulator::Impl {
   FILE* ground_truth = nullptr;
   std::vector<TriggerHook> hooks;
   std::atomic<bool> stopping{false};
-  bool running = false;
+  std::atomic<bool> running{false};
   std::mutex queue_mutex;
-  std::vector<std::pair<std::string, int>> queued;  // command, control fd to answer (-1: none)
+  // Commands from other threads, each with the promise of its reply.
+  std::vector<std::pair<std::string, std::shared_ptr<std::promise<std::string>>>> queued;
+  std::thread::id loop_thread;
   std::multimap<uint64_t, std::string> scheduled;   // virtual tick -> command
+  std::multimap<double, std::string> scheduled_real;  // real seconds since start -> command
   std::mt19937_64 rng;
-  double drop_probability = 0, corrupt_probability = 0;
+  double drop_probability = 0, corrupt_probability = 0, duplicate_probability = 0;
   double disconnected_until = 0;  // real seconds
+  // disconnect-every: the cable is pulled for periodic_ms every periodic_s (real seconds).
+  double periodic_s = 0, periodic_ms = 0, next_periodic = 0;
+  const double started_real = real_seconds();
+  // What was injected, by kind, for the `status` command: a soak reports "faults injected".
+  std::map<std::string, uint64_t> injected;
+  // The frame under way in each direction (bytes after the last 0x00), for link-duplicate.
+  std::vector<uint8_t> frame_to_host, frame_to_firmware;
+  uint64_t last_rx_tick = 0;    // virtual time the firmware last heard a byte from the host
+  uint64_t last_command_tick = 0;  // ... and a whole command (a reliable frame: what feeds its heartbeat)
+  gp_decoder host_frames{};
+  uint64_t last_step_tick = 0;  // virtual time either motor last took a step
+  // The firmware's FAULT events as they leave the MCU (before any injected damage): when the
+  // alarm was raised, in virtual time, for measuring reaction times.
+  gp_decoder mcu_frames{};
+  uint64_t fault_event_tick = 0;
+  int fault_event_seq = -1;
   std::atomic<uint64_t> now_ticks{0};
   std::unique_ptr<FlashedChip> chip;  // with options.flash_path: the ROM bootloader and flash
   bool halted = false;                // GO found nothing bootable: the MCU hangs, silent
@@ -103,32 +126,73 @@ struct Emulator::Impl {
 
   bool link_down() const { return real_seconds() < disconnected_until; }
 
+  bool chance(double p) { return p > 0 && std::uniform_real_distribution<double>(0, 1)(rng) < p; }
+
+  // The cable is out for `ms` from now ("disconnect 0" plugs it back in).
+  void disconnect_for(double ms) {
+    disconnected_until = real_seconds() + ms / 1000.0;
+    if (ms > 0) injected["disconnects"]++;
+  }
+
   // Applies the injected link faults to bytes in either direction; false = byte lost.
   bool mangle(uint8_t& byte) {
-    if (drop_probability > 0 && std::uniform_real_distribution<double>(0, 1)(rng) < drop_probability) {
+    if (chance(drop_probability)) {
+      injected["bytes_dropped"]++;
       return false;
     }
-    if (corrupt_probability > 0 &&
-        std::uniform_real_distribution<double>(0, 1)(rng) < corrupt_probability) {
+    if (chance(corrupt_probability)) {
       byte = static_cast<uint8_t>(byte ^ (1u << (rng() % 8)));
+      injected["bytes_corrupted"]++;
     }
     return true;
   }
 
+  // Passes `byte` on through `deliver`; at the end of a frame (its closing 0x00), with
+  // probability duplicate_probability, delivers the whole frame once more ("00 COBS 00").
+  template <typename Deliver>
+  void pass_on(uint8_t byte, std::vector<uint8_t>& frame, Deliver&& deliver) {
+    deliver(byte);
+    if (byte != 0) {
+      frame.push_back(byte);
+      return;
+    }
+    if (!frame.empty() && chance(duplicate_probability)) {
+      injected["frames_duplicated"]++;
+      deliver(0);
+      for (uint8_t b : frame) deliver(b);
+      deliver(0);
+    }
+    frame.clear();
+  }
+
   size_t serial_out(const uint8_t* data, size_t len) {
+    // Note a FAULT event's first transmission (not its retransmissions).
+    for (size_t i = 0; i < len; ++i) {
+      gp_frame frame;
+      gp_frame_error error;
+      if (gp_decoder_feed(&mcu_frames, data[i], &frame, &error) == GP_DECODE_FRAME &&
+          frame.header.type == GP_MSG_EVENT_FAULT && frame.header.seq != fault_event_seq) {
+        fault_event_seq = frame.header.seq;
+        fault_event_tick = board.now;
+      }
+    }
     if (link_down()) return len;  // the cable is out: the bytes go nowhere
     std::vector<uint8_t> out;
     out.reserve(len);
+    const std::vector<uint8_t> frame_before = frame_to_host;
     for (size_t i = 0; i < len; ++i) {
       uint8_t byte = data[i];
-      if (mangle(byte)) out.push_back(byte);
+      if (mangle(byte)) pass_on(byte, frame_to_host, [&out](uint8_t b) { out.push_back(b); });
     }
     size_t accepted = len;
     if (pty_master >= 0 && !out.empty()) {
       // A full pty (nobody reading) takes nothing: the firmware keeps the bytes and offers
       // them again. A partial write loses the tail, as a UART overrun would.
       const ssize_t n = ::write(pty_master, out.data(), out.size());
-      if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK)) accepted = 0;
+      if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK)) {
+        accepted = 0;
+        frame_to_host = frame_before;
+      }
     }
     if (tcp_client >= 0 && !out.empty()) {
       ssize_t n = ::send(tcp_client, out.data(), out.size(), MSG_NOSIGNAL | MSG_DONTWAIT);
@@ -217,9 +281,20 @@ struct Emulator::Impl {
       return;
     }
     if (halted) return;  // a hung MCU hears nothing
+    last_rx_tick = board.now;
     for (size_t i = 0; i < len; ++i) {
       uint8_t byte = data[i];
-      if (mangle(byte)) rig_isr_serial_rx(byte);
+      if (mangle(byte)) {
+        pass_on(byte, frame_to_firmware, [this](uint8_t b) {
+          gp_frame frame;
+          gp_frame_error error;
+          if (gp_decoder_feed(&host_frames, b, &frame, &error) == GP_DECODE_FRAME &&
+              (frame.header.flags & GP_FLAG_RELIABLE)) {
+            last_command_tick = board.now;
+          }
+          rig_isr_serial_rx(b);
+        });
+      }
     }
   }
 
@@ -293,17 +368,40 @@ struct Emulator::Impl {
   }
 
   std::string status_json() const {
-    char text[512];
+    char text[1024];
     std::snprintf(text, sizeof text,
-                  "{\"virtual_s\":%.6f,\"true_deg\":[%.9f,%.9f],\"from_index_deg\":[%.9f,%.9f],"
-                  "\"motor_steps\":[%lld,%lld],\"trigger_pulses\":%u,\"estop\":%s,\"busy\":%s}",
-                  static_cast<double>(board.now) / SIM_TICK_HZ, board.axis[0].angle_deg,
-                  board.axis[1].angle_deg, board.axis[0].angle_deg - board.axis[0].p.index_deg,
+                  "{\"virtual_s\":%.6f,\"real_s\":%.3f,\"true_deg\":[%.9f,%.9f],\"from_index_deg\":[%.9f,%.9f],"
+                  "\"motor_steps\":[%lld,%lld],\"trigger_pulses\":%u,\"estop\":%s,\"busy\":%s,"
+                  "\"link_down\":%s,\"last_host_byte_virtual_s\":%.6f,\"last_host_command_virtual_s\":%.6f,"
+                  "\"last_step_virtual_s\":%.6f,"
+                  "\"fault_event_virtual_s\":%.6f,\"injected\":{",
+                  static_cast<double>(board.now) / SIM_TICK_HZ, real_seconds() - started_real,
+                  board.axis[0].angle_deg, board.axis[1].angle_deg,
+                  board.axis[0].angle_deg - board.axis[0].p.index_deg,
                   board.axis[1].angle_deg - board.axis[1].p.index_deg,
                   static_cast<long long>(board.axis[0].motor_steps),
                   static_cast<long long>(board.axis[1].motor_steps), board.trigger_pulses,
-                  board.estop ? "true" : "false", rig_firmware_busy() ? "true" : "false");
-    return text;
+                  board.estop ? "true" : "false", rig_firmware_busy() ? "true" : "false",
+                  link_down() ? "true" : "false", static_cast<double>(last_rx_tick) / SIM_TICK_HZ,
+                  static_cast<double>(last_command_tick) / SIM_TICK_HZ,
+                  static_cast<double>(last_step_tick) / SIM_TICK_HZ, static_cast<double>(fault_event_tick) / SIM_TICK_HZ);
+    std::string json = text;
+    for (auto it = injected.begin(); it != injected.end(); ++it) {
+      json += (it == injected.begin() ? "\"" : ",\"") + it->first + "\":" + std::to_string(it->second);
+    }
+    return json + "}}";
+  }
+
+  static bool parse_probability(const std::string& word, double& p) {
+    char* end = nullptr;
+    p = std::strtod(word.c_str(), &end);
+    return !word.empty() && *end == '\0' && p >= 0 && p <= 1;
+  }
+
+  static bool parse_non_negative(const std::string& word, double& v) {
+    char* end = nullptr;
+    v = std::strtod(word.c_str(), &end);
+    return !word.empty() && *end == '\0' && v >= 0 && std::isfinite(v);
   }
 
   std::string execute(const std::string& line) {
@@ -312,29 +410,40 @@ struct Emulator::Impl {
     in >> verb >> a >> b;
     const std::string usage = "error: unknown command '" + line +
         "' (estop on|off, driver-fault AXIS on|off, stall AXIS on|off, encoder-dropout AXIS "
-        "on|off, exposure never|normal, link-drop P, link-corrupt P, disconnect MS, "
-        "reset [power-on|watchdog|pin|bootloader], status, quit)";
+        "on|off, exposure never|normal, link-drop P, link-corrupt P, link-duplicate P, disconnect MS, "
+        "disconnect-every SECONDS MS, reset [power-on|watchdog|pin|bootloader], status, quit)";
     if (verb == "estop" && parse_on_off(a) >= 0) {
+      if (parse_on_off(a) == 1 && !board.estop) injected["estop"]++;
       sim_board_set_estop(&board, parse_on_off(a) == 1);
     } else if ((verb == "driver-fault" || verb == "stall" || verb == "encoder-dropout") &&
                parse_axis(a) >= 0 && parse_on_off(b) >= 0) {
       const auto axis = static_cast<uint8_t>(parse_axis(a));
       const bool on = parse_on_off(b) == 1;
+      if (on) injected[verb]++;
       if (verb == "driver-fault") sim_board_set_driver_fault(&board, axis, on);
       if (verb == "stall") board.axis[axis].stalled = on;
       if (verb == "encoder-dropout") board.axis[axis].encoder_dropout = on;
     } else if (verb == "exposure" && (a == "never" || a == "normal")) {
+      if (a == "never" && !board.exposure_never) injected["exposure-never"]++;
       board.exposure_never = a == "never";
-    } else if (verb == "link-drop" || verb == "link-corrupt") {
-      char* end = nullptr;
-      const double p = std::strtod(a.c_str(), &end);
-      if (a.empty() || *end != '\0' || p < 0 || p > 1) return "error: " + verb + " needs a probability 0..1";
-      (verb == "link-drop" ? drop_probability : corrupt_probability) = p;
+    } else if (verb == "link-drop" || verb == "link-corrupt" || verb == "link-duplicate") {
+      double p = 0;
+      if (!parse_probability(a, p)) return "error: " + verb + " needs a probability 0..1, got '" + a + "'";
+      (verb == "link-drop" ? drop_probability : verb == "link-corrupt" ? corrupt_probability : duplicate_probability) = p;
     } else if (verb == "disconnect") {
-      char* end = nullptr;
-      const double ms = std::strtod(a.c_str(), &end);
-      if (a.empty() || *end != '\0' || ms < 0) return "error: disconnect needs milliseconds";
-      disconnected_until = real_seconds() + ms / 1000.0;
+      double ms = 0;
+      if (!parse_non_negative(a, ms)) return "error: disconnect needs milliseconds, got '" + a + "'";
+      disconnect_for(ms);
+    } else if (verb == "disconnect-every") {
+      // The period and the outage are real (wall-clock) time, as the host's timeouts are.
+      double period = 0, ms = 0;
+      if (!parse_non_negative(a, period) || !parse_non_negative(b, ms) || (period > 0 && ms >= period * 1000.0)) {
+        return "error: disconnect-every needs SECONDS (0 = off) and MS shorter than the period, got '" + a + "' '" +
+               b + "'";
+      }
+      periodic_s = period;
+      periodic_ms = ms;
+      next_periodic = real_seconds() + period;
     } else if (verb == "reset" && a == "bootloader") {
       if (!chip) return "error: reset bootloader needs the emulator started with --flash FILE";
       chip->enter_bootloader();
@@ -343,6 +452,7 @@ struct Emulator::Impl {
                                     : a == "pin"    ? RIG_RESET_PIN
                                                     : RIG_RESET_POWER_ON;
       if (!a.empty() && a != "watchdog" && a != "pin" && a != "power-on") return usage;
+      injected["reset"]++;
       if (chip) {
         boot_from_flash(cause);
       } else {
@@ -360,32 +470,49 @@ struct Emulator::Impl {
   }
 
   void run_commands() {
-    std::vector<std::pair<std::string, int>> now;
+    std::vector<std::pair<std::string, std::shared_ptr<std::promise<std::string>>>> now;
     {
       std::lock_guard<std::mutex> lock(queue_mutex);
       now.swap(queued);
     }
-    for (auto& [line, fd] : now) {
-      std::string reply = execute(line);
-      if (fd >= 0) (void)::send(fd, reply.data(), reply.size(), MSG_NOSIGNAL);
-    }
+    for (auto& [line, reply] : now) reply->set_value(execute(line));
     while (!scheduled.empty() && scheduled.begin()->first <= board.now) {
       const std::string line = scheduled.begin()->second;
       scheduled.erase(scheduled.begin());
-      const std::string reply = execute(line);
-      if (reply.rfind("ok", 0) != 0) std::fprintf(stderr, "goniocal-emulator: %s\n", reply.c_str());
+      run_scheduled(line);
+    }
+    while (!scheduled_real.empty() && scheduled_real.begin()->first <= real_seconds() - started_real) {
+      const std::string line = scheduled_real.begin()->second;
+      scheduled_real.erase(scheduled_real.begin());
+      run_scheduled(line);
     }
   }
 
+  // A timed injection says when it happened on both clocks: the virtual clock runs --speed
+  // times faster than the wall clock while the firmware is busy, so the two part quickly.
+  void run_scheduled(const std::string& line) {
+    const std::string reply = execute(line);
+    std::fprintf(stderr, "goniocal-emulator: at %.3f s virtual, %.3f s wall: %s: %s\n",
+                 static_cast<double>(board.now) / SIM_TICK_HZ, real_seconds() - started_real, line.c_str(),
+                 reply.c_str());
+  }
+
   void advance(uint64_t ticks) {
+    if (periodic_s > 0 && real_seconds() >= next_periodic) {
+      disconnect_for(periodic_ms);
+      next_periodic += periodic_s;
+    }
     for (uint64_t t = 0; t < ticks; t += kTicksPerStepTick) {
+      const int64_t steps = board.axis[0].motor_steps + board.axis[1].motor_steps;
       sim_board_tick(&board);
+      if (board.axis[0].motor_steps + board.axis[1].motor_steps != steps) last_step_tick = board.now;
       if (board.now % kPollEveryTicks == 0 && firmware_running()) rig_firmware_poll();
     }
     now_ticks = board.now;
   }
 
   void loop() {
+    loop_thread = std::this_thread::get_id();
     running = true;
     bool was_busy = false;
     double anchor_real = real_seconds();
@@ -429,6 +556,8 @@ Emulator::Emulator(const EmulatorOptions& options) : impl_(std::make_unique<Impl
   Impl& m = *impl_;
   m.options = options;
   m.rng.seed(options.seed);
+  gp_decoder_init(&m.mcu_frames);
+  gp_decoder_init(&m.host_frames);
   sim_board_init(&m.board, options.axes);
   g_board = &m.board;
   m.board.exposure_delay_us = options.exposure_delay_us;
@@ -491,14 +620,25 @@ int Emulator::tcp_port() const { return impl_->bound_port; }
 void Emulator::add_trigger_hook(TriggerHook hook) { impl_->hooks.push_back(std::move(hook)); }
 
 std::string Emulator::command(const std::string& line) {
-  if (!impl_->running) return impl_->execute(line);
-  std::lock_guard<std::mutex> lock(impl_->queue_mutex);
-  impl_->queued.emplace_back(line, -1);
-  return "ok queued";
+  if (!impl_->running || std::this_thread::get_id() == impl_->loop_thread) return impl_->execute(line);
+  auto reply = std::make_shared<std::promise<std::string>>();
+  std::future<std::string> answer = reply->get_future();
+  {
+    std::lock_guard<std::mutex> lock(impl_->queue_mutex);
+    impl_->queued.emplace_back(line, reply);
+  }
+  // The loop takes commands every turn (at most a millisecond apart); a loop that has stopped
+  // answers nothing.
+  if (answer.wait_for(std::chrono::seconds(5)) != std::future_status::ready) return "error: the emulator is not running";
+  return answer.get();
 }
 
 void Emulator::command_at(double virtual_seconds, const std::string& line) {
   impl_->scheduled.emplace(static_cast<uint64_t>(virtual_seconds * SIM_TICK_HZ), line);
+}
+
+void Emulator::command_after(double real_seconds, const std::string& line) {
+  impl_->scheduled_real.emplace(real_seconds, line);
 }
 
 void Emulator::run() { impl_->loop(); }

@@ -66,11 +66,15 @@ class Emulator {
   // output. Call before run().
   void add_trigger_hook(TriggerHook hook);
   // Executes one fault-injection / query command (the control socket's language); returns
-  // "ok ..." or "error ...". Thread-safe: queued and executed by the run loop when called from
-  // another thread while running.
+  // "ok ..." or "error ...". Thread-safe: from another thread while running, the run loop
+  // executes it at its next turn and this waits for the reply.
   std::string command(const std::string& line);
-  // Schedules a command at a virtual time (seconds since start).
+  // Schedules a command at a virtual time (the firmware's clock, seconds since start). The
+  // virtual clock follows the wall clock while the firmware idles and runs `speed` times faster
+  // while it is busy, so "at 40 s" of virtual time can come a few wall seconds into a run.
   void command_at(double virtual_seconds, const std::string& line);
+  // Schedules a command at a wall-clock time (seconds since the emulator was created).
+  void command_after(double real_seconds, const std::string& line);
   // Runs until stop() (or a "quit" command).
   void run();
   void stop();

@@ -3,7 +3,10 @@
 //   goniocal-emulator [--plant FILE] [--no-pty] [--tcp PORT] [--control SOCKET]
 //                     [--ground-truth FILE] [--speed X|max] [--reset-cause watchdog]
 //                     [--seed N] [--inject CMD]... [--inject-at SECONDS CMD]...
-//                     [--flash FILE [--boot-rom]]
+//                     [--inject-after SECONDS CMD]... [--flash FILE [--boot-rom]]
+// --inject-at is virtual (firmware) time, which runs --speed times faster than the wall clock
+// while the firmware is busy; --inject-after is wall-clock time since start. Both log to stderr
+// when they fire, with both clocks.
 // --flash gives the MCU a flash (a file): ENTER_BOOTLOADER then jumps to the modelled STM32 ROM
 // bootloader on the same port, and GO boots what was flashed (IDENTIFY reports its record).
 //
@@ -14,8 +17,13 @@
 //   ready
 // Injection commands (--inject, --inject-at, or lines on the control socket, each answered
 // "ok ..." or "error ..."): estop on|off; driver-fault AXIS on|off; stall AXIS on|off;
-// encoder-dropout AXIS on|off; exposure never|normal; link-drop P; link-corrupt P;
-// disconnect MS; reset [power-on|watchdog|pin|bootloader]; status; quit. AXIS is psi|phi|0|1.
+// encoder-dropout AXIS on|off; exposure never|normal; link-drop P; link-corrupt P (per byte);
+// link-duplicate P (per frame: the whole frame sent again); disconnect MS (wall-clock ms);
+// disconnect-every SECONDS MS (wall clock; 0 = off); reset [power-on|watchdog|pin|bootloader];
+// status; quit. AXIS is psi|phi|0|1. `status` answers JSON with the plant's state and
+// "injected": the count of every fault injected so far, by kind (bytes_corrupted,
+// bytes_dropped, frames_duplicated, disconnects, estop, driver-fault, stall, encoder-dropout,
+// exposure-never, reset).
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
@@ -41,8 +49,8 @@ void on_signal(int) {
                "goniocal-emulator: %s\n"
                "usage: goniocal-emulator [--plant FILE] [--no-pty] [--tcp PORT] [--control SOCKET]\n"
                "         [--ground-truth FILE] [--speed X|max] [--reset-cause watchdog|pin|power-on]\n"
-               "         [--seed N] [--inject CMD]... [--inject-at SECONDS CMD]...\n"
-               "         [--flash FILE [--boot-rom]]\n",
+               "         [--seed N] [--inject CMD]... [--inject-at VIRTUAL_SECONDS CMD]...\n"
+               "         [--inject-after WALL_SECONDS CMD]... [--flash FILE [--boot-rom]]\n",
                why.c_str());
   std::exit(exit_code);
 }
@@ -59,7 +67,7 @@ double parse_number(const std::string& flag, const char* text) {
 int emulator_main(int argc, char** argv) {
   EmulatorOptions options;
   std::vector<std::string> injections;
-  std::vector<std::pair<double, std::string>> timed;
+  std::vector<std::pair<double, std::string>> timed, timed_real;
   std::string plant;
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
@@ -90,6 +98,9 @@ int emulator_main(int argc, char** argv) {
     else if (arg == "--inject-at") {
       const double at = parse_number(arg, value());
       timed.emplace_back(at, value());
+    } else if (arg == "--inject-after") {
+      const double at = parse_number(arg, value());
+      timed_real.emplace_back(at, value());
     } else if (arg == "--help" || arg == "-h") {
       usage("the rig firmware on a simulated two-axis table", 0);
     } else {
@@ -105,6 +116,7 @@ int emulator_main(int argc, char** argv) {
       if (reply.rfind("ok", 0) != 0) usage("--inject '" + cmd + "': " + reply);
     }
     for (const auto& [at, cmd] : timed) emulator.command_at(at, cmd);
+    for (const auto& [at, cmd] : timed_real) emulator.command_after(at, cmd);
     if (!emulator.pty_path().empty()) std::printf("pty %s\n", emulator.pty_path().c_str());
     if (emulator.tcp_port() >= 0) std::printf("tcp 127.0.0.1:%d\n", emulator.tcp_port());
     if (!options.control_path.empty()) std::printf("control %s\n", options.control_path.c_str());
