@@ -2,3 +2,8 @@
 add_executable(chessboard_bench chessboard_bench.cpp)
 target_link_libraries(chessboard_bench PRIVATE goniocal_chessboard)
 goniocal_warnings(chessboard_bench)
+# `calibration_bench`: the Ceres bundle adjustment against OpenCV's calibrateCamera, on rendered
+# views through the published camera.
+add_executable(calibration_bench calibration_bench.cpp)
+target_link_libraries(calibration_bench PRIVATE goniocal_chessboard)
+goniocal_warnings(calibration_bench)

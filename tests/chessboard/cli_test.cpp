@@ -126,6 +126,34 @@ TEST_F(Cli, CalibrateWritesTheSolverResultKeys) {
   EXPECT_LT(c["rms_px"].get<double>(), 1.0);
 }
 
+TEST_F(Cli, CharucoPatternAndDetect) {
+  CommandResult r = goniocal("pattern --charuco 5x7:40:30:DICT_4X4_50 --page A4 -o " + (dir / "charuco.svg").string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_TRUE(fs::exists(dir / "charuco.svg"));
+  std::ifstream in(dir / "charuco.json");
+  auto j = nlohmann::json::parse(in);
+  EXPECT_EQ(j["kind"], "charuco");
+  EXPECT_EQ(j["corners"].size(), 24u);
+  EXPECT_EQ(goniocal("pattern --charuco 5x7:40:45 -o " + (dir / "x.svg").string()).code, 2);
+  EXPECT_EQ(goniocal("pattern --charuco 5x7:40:30 --page 100x100 -o " + (dir / "x.svg").string()).code, 3);
+
+  const CharucoBoard board = parse_charuco_board("5x7:40:30", "--board");
+  SceneBoard sb{printed_shape(board),
+                std::make_shared<HomographyView>(make_board_homography({0, 0, 5, 7}, {450, 400}, 85, 200, 30, 10)), true};
+  RenderStyle style;
+  style.blur_sigma = 0.8, style.noise_sigma = 1, style.supersampling = 4;
+  cv::imwrite((dir / "charuco.png").string(), render_scene({900, 800}, {sb}, style));
+  const std::vector<cv::Point2d> truth = true_corners(sb);
+  r = goniocal("chessboard detect --json --board charuco:5x7:40:30 " + (dir / "charuco.png").string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  auto d = nlohmann::json::parse(r.out);
+  ASSERT_EQ(d[0]["status"], "ok");
+  ASSERT_EQ(d[0]["corners"].size(), 24u);
+  for (const auto& c : d[0]["corners"])
+    EXPECT_LT(cv::norm(cv::Point2d(c["x"], c["y"]) - truth[c["id"].get<std::size_t>()]), 0.1);
+  EXPECT_FALSE(d[0].contains("partial"));
+}
+
 TEST_F(Cli, CalibrateErrorsNameTheFiles) {
   std::ofstream(dir / "notes.png") << "not an image";
   cv::imwrite((dir / "blank.png").string(), cv::Mat(600, 800, CV_8UC1, cv::Scalar(128)));
