@@ -14,3 +14,12 @@ foreach(case ports info info_via_symlink_lossy info_tcp usage unknown_port port_
             $<TARGET_FILE:goniocal_serialport_shim> ${case}
     TIMEOUT 60)
 endforeach()
+
+# Bad input to every program (docs/RELIABILITY.md, "Bad input"): exit codes and messages that
+# name the place, and outputs written atomically.
+foreach(case flags plan result_json plant_and_scene run_directory atomic_output)
+  goniocal_add_script_test(bad_input_${case} cli
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/bad_input_test.sh $<TARGET_FILE:goniocal> $<TARGET_FILE:goniocal-emulator>
+            $<TARGET_FILE:goniocal-rig-emulator> ${case}
+    TIMEOUT 60)
+endforeach()
