@@ -10,9 +10,11 @@
 #include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
+#include <stdexcept>
 
 #include "io/atomic_file.h"
 #include "io/error.h"
+#include "io/json_integer.h"
 
 extern "C" {
 #include "goniocal/protocol/wire.h"
@@ -61,26 +63,39 @@ json to_json(const Observation& o) {
           {"spot_flags", o.spot_flags}};
 }
 
+// A field that is JSON but not a value of its type (e.g. "index": 1e99): corruption, like a
+// malformed record. (get<int> of such a number would be undefined behaviour.)
+struct BadField : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+template <typename T>
+T whole(const json& j, const char* key) {
+  const json& v = j.at(key);
+  if (const auto x = io::json_integer<T>(v)) return *x;
+  throw BadField(std::string("field '") + key + "' is not an integer in range: " + v.dump());
+}
+
 Observation observation_from(const json& j) {
   Observation o;
-  o.index = j.at("index").get<int>();
-  o.pass = j.at("pass").get<int>();
+  o.index = whole<int>(j, "index");
+  o.pass = whole<int>(j, "pass");
   o.point = j.at("point").get<std::string>();
   o.kind = j.at("kind").get<std::string>() == "zero" ? PositionKind::zero_revisit : PositionKind::grid;
   o.commanded_psi_deg = j.at("commanded_psi_deg").get<double>();
   o.commanded_phi_deg = j.at("commanded_phi_deg").get<double>();
-  o.latched_psi_counts = j.at("latched_psi_counts").get<int32_t>();
-  o.latched_phi_counts = j.at("latched_phi_counts").get<int32_t>();
+  o.latched_psi_counts = whole<int32_t>(j, "latched_psi_counts");
+  o.latched_phi_counts = whole<int32_t>(j, "latched_phi_counts");
   o.psi_deg = j.at("psi_deg").get<double>();
   o.phi_deg = j.at("phi_deg").get<double>();
-  o.trigger_count = j.at("trigger_count").get<uint32_t>();
-  o.mcu_ticks = j.at("mcu_ticks").get<uint64_t>();
-  o.frame_id = j.at("frame_id").get<uint64_t>();
-  o.camera_timestamp_ns = j.at("camera_timestamp_ns").get<uint64_t>();
-  o.host_timestamp_ns = j.at("host_timestamp_ns").get<uint64_t>();
+  o.trigger_count = whole<uint32_t>(j, "trigger_count");
+  o.mcu_ticks = whole<uint64_t>(j, "mcu_ticks");
+  o.frame_id = whole<uint64_t>(j, "frame_id");
+  o.camera_timestamp_ns = whole<uint64_t>(j, "camera_timestamp_ns");
+  o.host_timestamp_ns = whole<uint64_t>(j, "host_timestamp_ns");
   o.settle_ms = j.at("settle_ms").get<double>();
   o.exposure_us = j.at("exposure_us").get<double>();
-  o.exposures = j.at("exposures").get<int>();
+  o.exposures = whole<int>(j, "exposures");
   o.u = j.at("u").get<double>();
   o.v = j.at("v").get<double>();
   o.sigma_u = j.at("sigma_u").get<double>();
@@ -88,7 +103,7 @@ Observation observation_from(const json& j) {
   o.peak = j.at("peak").get<double>();
   o.snr = j.at("snr").get<double>();
   o.size = j.at("size").get<double>();
-  o.spot_flags = j.at("spot_flags").get<uint32_t>();
+  o.spot_flags = whole<uint32_t>(j, "spot_flags");
   return o;
 }
 
@@ -146,11 +161,13 @@ JournalContents read_journal(const std::filesystem::path& path) {
         contents.observations.push_back(std::move(o));
       } else if (type == "note") {
         contents.notes.push_back({j.at("kind").get<std::string>(), j.at("message").get<std::string>(),
-                                  j.value("host_timestamp_ns", uint64_t{0})});
+                                  j.contains("host_timestamp_ns") ? whole<uint64_t>(j, "host_timestamp_ns") : 0});
       } else {
         if (!fail("unknown record type '" + type + "'")) break;
       }
     } catch (const json::exception& e) {
+      if (!fail(std::string("malformed record: ") + e.what())) break;
+    } catch (const BadField& e) {
       if (!fail(std::string("malformed record: ") + e.what())) break;
     }
     contents.valid_bytes = next;

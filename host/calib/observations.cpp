@@ -3,6 +3,7 @@
 #include <Eigen/Eigenvalues>
 #include <charconv>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <map>
 #include <sstream>
@@ -120,9 +121,14 @@ ObservationSet read_observations(const std::filesystem::path& path) {
 
 std::string observations_to_csv(const std::vector<Observation>& observations) {
   std::string out = "point,psi_deg,phi_deg,u,v\n";
-  char line[256];
   for (const auto& o : observations) {
-    std::snprintf(line, sizeof line, ",%.9f,%.9f,%.6f,%.6f\n", o.psi_deg, o.phi_deg, o.u, o.v);
+    // Sized to fit: %.6f of a huge (finite, accepted) u has over 300 digits, and a fixed buffer
+    // cut the row off, merging it with the next one (found by fuzz.observations_csv).
+    auto print = [&o](char* buffer, size_t capacity) {
+      return std::snprintf(buffer, capacity, ",%.9f,%.9f,%.6f,%.6f\n", o.psi_deg, o.phi_deg, o.u, o.v);
+    };
+    std::string line(static_cast<size_t>(print(nullptr, 0)), '\0');
+    print(line.data(), line.size() + 1);
     out += o.point;
     out += line;
   }

@@ -9,6 +9,7 @@
 
 #include "io/atomic_file.h"
 #include "io/error.h"
+#include "io/json_integer.h"
 
 namespace goniocal::calib {
 namespace {
@@ -41,6 +42,18 @@ double number(const json& value, const std::string& where, const std::string& ke
   if (value.is_null()) return std::nan("");
   if (!value.is_number()) bad(where, "key '" + key + "' is not a number");
   return value.get<double>();
+}
+
+// An integer field; get<int>() of 1e99 or get<size_t>() of -5.5 would be undefined behaviour.
+template <typename T>
+T whole(const json& value, const std::string& where, const std::string& key) {
+  if (const auto x = io::json_integer<T>(value)) return *x;
+  bad(where, "key '" + key + "' is not an integer in range: " + value.dump());
+}
+
+template <typename T>
+T whole_or(const json& object, const char* key, T fallback, const std::string& where, const std::string& prefix) {
+  return object.contains(key) ? whole<T>(object[key], where, prefix + key) : fallback;
 }
 
 Eigen::Vector3d vector_from(const json& value, const std::string& where, const std::string& key) {
@@ -153,7 +166,7 @@ CalibrationResult result_from_json(std::string_view text, const std::string& whe
   json j;
   try {
     j = json::parse(text);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {
     bad(where, std::string("not valid JSON: ") + e.what());
   }
   CalibrationResult r;
@@ -161,8 +174,8 @@ CalibrationResult result_from_json(std::string_view text, const std::string& whe
     r.model = member(j, "model", where).get<std::string>();
     if (j.contains("camera")) {
       const auto& c = j["camera"];
-      r.camera.width = member(c, "width", where).get<int>();
-      r.camera.height = member(c, "height", where).get<int>();
+      r.camera.width = whole<int>(member(c, "width", where), where, "camera.width");
+      r.camera.height = whole<int>(member(c, "height", where), where, "camera.height");
       r.camera.pixel_pitch_um = number(member(c, "pixel_pitch_um", where), where, "camera.pixel_pitch_um");
       r.camera.focal_mm = number(member(c, "focal_mm", where), where, "camera.focal_mm");
     }
@@ -189,8 +202,8 @@ CalibrationResult result_from_json(std::string_view text, const std::string& whe
     if (j.contains("angular_rms_arcsec")) r.angular_rms_arcsec = number(j["angular_rms_arcsec"], where, "angular_rms_arcsec");
     if (j.contains("predicted_angular_error_arcsec"))
       r.predicted_angular_error_arcsec = number(j["predicted_angular_error_arcsec"], where, "predicted_angular_error_arcsec");
-    r.n_observations = member(j, "n_observations", where).get<size_t>();
-    r.n_rejected = member(j, "n_rejected", where).get<size_t>();
+    r.n_observations = whole<size_t>(member(j, "n_observations", where), where, "n_observations");
+    r.n_rejected = whole<size_t>(member(j, "n_rejected", where), where, "n_rejected");
     r.warnings = member(j, "warnings", where).get<std::vector<std::string>>();
     if (j.contains("correlation") && j["correlation"].is_object()) {
       r.correlation_names = j["correlation"]["names"].get<std::vector<std::string>>();
@@ -203,7 +216,7 @@ CalibrationResult result_from_json(std::string_view text, const std::string& whe
     }
     if (j.contains("solver")) {
       const auto& s = j["solver"];
-      r.solver.iterations = s.value("iterations", 0);
+      r.solver.iterations = whole_or(s, "iterations", 0, where, "solver.");
       r.solver.final_cost = s.value("final_cost", 0.0);
       r.solver.converged = s.value("converged", false);
       r.solver.seconds = s.value("seconds", 0.0);
@@ -228,7 +241,7 @@ CalibrationResult result_from_json(std::string_view text, const std::string& whe
       for (const auto& g : member(cv, "groups", where)) {
         CrossValidationGroup group;
         group.name = g.value("name", "");
-        group.n_observations = g.value("n_observations", size_t{0});
+        group.n_observations = whole_or(g, "n_observations", size_t{0}, where, "cross_validation.groups.");
         group.intrinsics = intrinsics_from(member(g, "intrinsics", where), where, "cross_validation.groups.intrinsics");
         group.rms_px = g.value("rms_px", 0.0);
         group.heldout_rms_px = g.value("heldout_rms_px", 0.0);
@@ -239,7 +252,7 @@ CalibrationResult result_from_json(std::string_view text, const std::string& whe
       out.std_dev = intrinsics_from(member(cv, "std", where), where, "cross_validation.std");
       if (cv.contains("outer_ring")) {
         const auto& ring = cv["outer_ring"];
-        out.outer_ring_n = ring.value("n_observations", size_t{0});
+        out.outer_ring_n = whole_or(ring, "n_observations", size_t{0}, where, "cross_validation.outer_ring.");
         out.outer_ring_rms_px = ring.value("rms_px", 0.0);
         out.outer_ring_rms_arcsec = ring.value("rms_arcsec", 0.0);
       }

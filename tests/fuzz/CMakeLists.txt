@@ -15,6 +15,17 @@ set(GONIOCAL_FUZZ_TARGETS
   protocol_decoder:15 firmware_dispatch:20 observations_csv:10 plan:10 journal:10 result_json:10
   spot:15 image_file:10 chessboard:15)
 
+# The image modules change often (new detector files): the fuzz project compiles the sources the
+# main build lists for them, as static libraries, so the link takes only what the targets use.
+set(module_sources)
+foreach(module vision chessboard)
+  get_target_property(dir goniocal_${module} SOURCE_DIR)
+  get_target_property(files goniocal_${module} SOURCES)
+  list(TRANSFORM files PREPEND ${dir}/)
+  list(JOIN files "|" files)
+  list(APPEND module_sources -DGONIOCAL_FUZZ_${module}_SOURCES=${files})
+endforeach()
+
 include(ExternalProject)
 set(fuzz_binary_dir ${CMAKE_BINARY_DIR}/fuzz-clang)
 set(fuzz_binaries)
@@ -32,6 +43,8 @@ ExternalProject_Add(goniocal_fuzz_targets
     -DCMAKE_CXX_COMPILER=${GONIOCAL_CLANGXX}
     -DCMAKE_BUILD_TYPE=RelWithDebInfo
     -DGONIOCAL_WERROR=${GONIOCAL_WERROR}
+    ${module_sources}
+  LIST_SEPARATOR |
   BUILD_COMMAND ${CMAKE_COMMAND} --build ${fuzz_binary_dir} -j2
   BUILD_ALWAYS ON  # the inner build decides what is out of date
   INSTALL_COMMAND ""

@@ -9,7 +9,8 @@
  *   0x40 <= k < 0x60  run the virtual clock for (next byte + 1) ms
  *   0x60 <= k < 0x70  toggle the E-stop input
  *   0x70 <= k < 0x80  toggle the driver-fault input of axis k & 1
- *   k >= 0x80         any message type (next byte), then L and L % 129 payload bytes
+ *   k >= 0x80         any message type but the link layer's (next byte), then L and L % 129
+ *                     payload bytes
  *
  * Invariants checked at every delivery and at the end:
  *   - every delivered message gets exactly one answer, of its type | RESPONSE, carrying its seq,
@@ -277,7 +278,10 @@ int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
       if (at >= size) break;
       size_t len = data[at++] % (k >= 0x80 ? GP_MAX_PAYLOAD + 1u : 33u);
       if (len > size - at) len = size - at;
-      send_command(type, data + at, len);
+      /* ACK, LINK_RESET and LINK_RESET_ACK belong to the link layer (the protocol_decoder
+       * target fuzzes them); sent as reliable messages they restart the session. */
+      const gp_message_desc* desc = gp_find_message(type);
+      if (desc == NULL || desc->kind != GP_KIND_LINK) send_command(type, data + at, len);
       at += len;
     } else if (k < 0x60) {
       if (at >= size) break;

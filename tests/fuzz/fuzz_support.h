@@ -23,15 +23,17 @@ namespace goniocal::fuzz {
 }
 
 // Runs `parse`. Bad input must end in goniocal::Error of the kind `allowed` (bad_input unless
-// said otherwise) with a message; any other exception is a bug. Returns true when it succeeded.
+// said otherwise) with a message; any other exception is a bug. Returns true when it succeeded;
+// `why` (if given) receives the message of the refusal.
 template <typename F>
-bool accepts(F&& parse, ErrorKind allowed = ErrorKind::bad_input) {
+bool accepts(F&& parse, ErrorKind allowed = ErrorKind::bad_input, std::string* why = nullptr) {
   try {
     parse();
     return true;
   } catch (const Error& e) {
     if (e.kind() != allowed) fail(std::string("unexpected error kind ") + std::to_string(int(e.kind())) + ": " + e.what());
     if (std::string_view(e.what()).empty()) fail("an error without a message");
+    if (why) *why = e.what();
     return false;
   } catch (const std::exception& e) {
     fail(std::string("escaped exception (not goniocal::Error): ") + e.what());

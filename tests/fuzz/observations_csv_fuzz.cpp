@@ -3,7 +3,9 @@
 // reading it back gives the same observations.
 #include <cmath>
 #include <cstdint>
+#include <set>
 #include <string>
+#include <tuple>
 
 #include "calib/observations.h"
 #include "fuzz_support.h"
@@ -22,11 +24,18 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
       fuzz::fail("insane angle accepted");
     if (o.line == 0) fuzz::fail("observation without its line number");
   }
-  // What we write, we read back (as the solver's tools exchange it).
+  // What we write, we read back (as the solver's tools exchange it), unless two rows differ by
+  // less than the 1e-9 degrees the writer keeps: they then read back as duplicates, rightly.
+  std::set<std::tuple<std::string, double, double>> rounded;
+  for (const auto& o : set.observations) {
+    auto round9 = [](double x) { return std::round(x * 1e9) / 1e9 + 0.0; };  // + 0.0: -0 is 0
+    if (!rounded.emplace(o.point, round9(o.psi_deg), round9(o.phi_deg)).second) return 0;
+  }
   const std::string again = calib::observations_to_csv(set.observations);
   calib::ObservationSet back;
-  if (!fuzz::accepts([&] { back = calib::parse_observations_csv(again, "again.csv"); }))
-    fuzz::fail("observations_to_csv wrote a file the reader refuses");
+  std::string why;
+  if (!fuzz::accepts([&] { back = calib::parse_observations_csv(again, "again.csv"); }, ErrorKind::bad_input, &why))
+    fuzz::fail("observations_to_csv wrote a file the reader refuses: " + why);
   if (back.observations.size() != set.observations.size()) fuzz::fail("round trip changed the row count");
   for (size_t i = 0; i < set.observations.size(); ++i) {
     const auto& a = set.observations[i];

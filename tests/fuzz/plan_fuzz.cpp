@@ -15,8 +15,9 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   if (!fuzz::accepts([&] { plan = acquisition::parse_plan(text, "fuzz-plan.json"); })) return 0;
   const std::string json = acquisition::plan_to_json(plan);
   acquisition::Plan back;
-  if (!fuzz::accepts([&] { back = acquisition::parse_plan(json, "again.json"); }))
-    fuzz::fail("plan_to_json wrote a plan the parser refuses:\n" + json);
+  std::string why;
+  if (!fuzz::accepts([&] { back = acquisition::parse_plan(json, "again.json"); }, ErrorKind::bad_input, &why))
+    fuzz::fail("plan_to_json wrote a plan the parser refuses: " + why + "\n" + json);
   if (acquisition::plan_to_json(back) != json) fuzz::fail("plan round trip changed the plan:\n" + json);
   const size_t psi = plan.psi.values().size(), phi = plan.phi.values().size();
   if (psi == 0 || phi == 0 || psi > 10000 || phi > 10000) fuzz::fail("an axis range with no or too many values");

@@ -15,8 +15,9 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   if (!fuzz::accepts([&] { result = calib::result_from_json(text, "fuzz-RESULT.json"); })) return 0;
   const std::string json = calib::result_to_json(result);
   calib::CalibrationResult back;
-  if (!fuzz::accepts([&] { back = calib::result_from_json(json, "again.json"); }))
-    fuzz::fail("result_to_json wrote a RESULT.json the reader refuses:\n" + json);
+  std::string why;
+  if (!fuzz::accepts([&] { back = calib::result_from_json(json, "again.json"); }, ErrorKind::bad_input, &why))
+    fuzz::fail("result_to_json wrote a RESULT.json the reader refuses: " + why + "\n" + json);
   if (calib::result_to_json(back) != json) fuzz::fail("RESULT.json round trip changed it:\n" + json);
   return 0;
 }

@@ -86,7 +86,7 @@ void load_plant_config(const std::string& path, EmulatorOptions& options) {
   nlohmann::json j;
   try {
     j = nlohmann::json::parse(in);
-  } catch (const nlohmann::json::parse_error& e) {
+  } catch (const nlohmann::json::exception& e) {
     bad(path, "(file)", std::string("not valid JSON: ") + e.what());
   }
   if (!j.is_object()) bad(path, "(top level)", "expected an object");

@@ -21,7 +21,10 @@ get_filename_component(src "${CMAKE_CURRENT_SOURCE_DIR}/../../.." ABSOLUTE)
 set(fuzz_dir ${src}/tests/fuzz)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
-find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
+find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc imgcodecs calib3d features2d aruco)
+if(NOT GONIOCAL_FUZZ_vision_SOURCES OR NOT GONIOCAL_FUZZ_chessboard_SOURCES)
+  message(FATAL_ERROR "configure through the main build (GONIOCAL_FUZZ=ON): it passes the module sources")
+endif()
 find_package(nlohmann_json 3.11 REQUIRED)
 
 set(sanitize -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
@@ -30,7 +33,7 @@ add_link_options(${sanitize})
 # OpenCV and Eigen headers are not ours: keep their warnings out.
 include_directories(SYSTEM ${OpenCV_INCLUDE_DIRS})
 
-# One object library per product module part a target needs, compiled once and shared.
+# One library per product module part a target needs, compiled once and shared.
 set(protocol_sources crc32.c cobs.c frame.c messages.c link.c)
 list(TRANSFORM protocol_sources PREPEND ${src}/protocol/src/)
 add_library(fz_protocol OBJECT ${protocol_sources})
@@ -48,16 +51,13 @@ target_link_libraries(fz_firmware PUBLIC fz_protocol)
 add_library(fz_io OBJECT ${src}/host/io/atomic_file.cpp)
 target_include_directories(fz_io PUBLIC ${src}/host)
 
-add_library(fz_vision OBJECT ${src}/host/vision/image_file.cpp ${src}/host/vision/spot.cpp
-            ${src}/host/vision/spot_background.cpp ${src}/host/vision/spot_detect.cpp
-            ${src}/host/vision/spot_estimators.cpp)
-target_link_libraries(fz_vision PUBLIC fz_io Eigen3::Eigen opencv_core opencv_imgproc opencv_imgcodecs)
+# The image modules: every source the main build lists for them (passed in by
+# tests/fuzz/CMakeLists.txt), as static libraries, so a target links only what it uses.
+add_library(fz_vision STATIC ${GONIOCAL_FUZZ_vision_SOURCES})
+target_link_libraries(fz_vision PUBLIC fz_io Eigen3::Eigen ${OpenCV_LIBS})
 
-set(chessboard_sources pattern.cpp bars.cpp corner_response.cpp refine.cpp detect.cpp plain_detect.cpp)
-list(TRANSFORM chessboard_sources PREPEND ${src}/host/chessboard/)
-add_library(fz_chessboard OBJECT ${chessboard_sources})
-target_link_libraries(fz_chessboard PUBLIC fz_io nlohmann_json::nlohmann_json Eigen3::Eigen
-                      opencv_core opencv_imgproc opencv_imgcodecs opencv_calib3d)
+add_library(fz_chessboard STATIC ${GONIOCAL_FUZZ_chessboard_SOURCES})
+target_link_libraries(fz_chessboard PUBLIC fz_io fz_vision nlohmann_json::nlohmann_json Eigen3::Eigen ${OpenCV_LIBS})
 
 # goniocal_fuzzer(NAME SOURCE [LIBS...]): the executable NAME_fuzz from tests/fuzz/SOURCE.
 function(goniocal_fuzzer name source)
