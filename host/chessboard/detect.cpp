@@ -29,6 +29,8 @@ namespace {
 constexpr double kMatchRadius = 0.3;  // squares: a prediction meets a candidate this close
 // Refinement windows stop growing here: beyond ~700 pixels the fit costs more than it gains.
 constexpr double kMaxRefineRadius = 15.0;
+// Pixels around the bar frames that the candidate windows and refinements may read.
+constexpr int kRegionMargin = 96;
 
 cv::Point2d apply(const cv::Matx33d& h, cv::Point2d p) { return apply_homography(h, p); }
 
@@ -292,7 +294,10 @@ FrameAttempt try_frame(const cv::Mat& grey, const ImprovedBoard& board, const Ba
   return attempt;
 }
 
-Detection detect_improved(const cv::Mat& grey, const cv::Mat& grey8, const ImprovedBoard& board,
+// `image` is the input (8- or 16-bit); the floating-point copy the later steps read is made only
+// for the frames' region (a 2048x2048 frame as doubles is 32 MB: converting all of it cost more
+// than finding the bars, and nothing outside the frames is read).
+Detection detect_improved(const cv::Mat& image, const cv::Mat& grey8, const ImprovedBoard& board,
                           const DetectorOptions& options) {
   Detection det;
   int cut_by_border = 0;
@@ -308,6 +313,18 @@ Detection detect_improved(const cv::Mat& grey, const cv::Mat& grey8, const Impro
     det.reason += ")";
     return det;
   }
+  cv::Rect region;
+  for (const BarFrame& frame : frames) {
+    std::vector<cv::Point> pts;
+    for (const cv::Point2d& p : frame.corners) pts.emplace_back(p);
+    for (const BarCandidate& b : frame.bars) pts.emplace_back(b.end(-1)), pts.emplace_back(b.end(1));
+    const cv::Rect r = cv::boundingRect(pts);
+    region |= cv::Rect(r.x - kRegionMargin, r.y - kRegionMargin, r.width + 2 * kRegionMargin, r.height + 2 * kRegionMargin);
+  }
+  region &= cv::Rect(0, 0, image.cols, image.rows);
+  cv::Mat grey(image.size(), CV_64F);  // left unset outside `region`, which no step reads
+  cv::Mat inside = grey(region);
+  image(region).convertTo(inside, CV_64F);
   std::vector<FrameAttempt> attempts;
   for (const BarFrame& frame : frames) attempts.push_back(try_frame(grey, board, frame, options));
   int good = 0;
@@ -392,8 +409,7 @@ Detection detect_board(const cv::Mat& image, const BoardSpec& board, const Detec
     det.reason = "image too small (" + std::to_string(image.cols) + "x" + std::to_string(image.rows) + ")";
     return det;
   }
-  cv::Mat grey, grey8;
-  image.convertTo(grey, CV_64F);
+  cv::Mat grey8;
   if (image.depth() == CV_8U) {
     grey8 = image;
   } else {
@@ -401,7 +417,9 @@ Detection detect_board(const cv::Mat& image, const BoardSpec& board, const Detec
     cv::minMaxLoc(image, nullptr, &max_value);
     image.convertTo(grey8, CV_8U, 255.0 / std::max(1.0, max_value));
   }
-  if (board.improved) return detect_improved(grey, grey8, board.improved_board, options);
+  if (board.improved) return detect_improved(image, grey8, board.improved_board, options);
+  cv::Mat grey;
+  image.convertTo(grey, CV_64F);
   if (board.charuco) return detect_charuco(grey, grey8, board.charuco_board, options);
   return detect_plain(grey, board.plain_board, options);
 }

@@ -47,33 +47,48 @@ std::vector<Sample> window_samples(const cv::Mat& grey, cv::Point2d centre, doub
   return out;
 }
 
-// Residuals and (optionally) the normal equations at parameters p.
+// Residuals and (optionally) the normal equations at parameters p. The hot loop of the detector:
+// the normal matrices are accumulated as upper triangles in plain arrays and mirrored once.
 double evaluate(const std::vector<Sample>& samples, const Vec& p, Mat* jtj, Vec* jtr,
                 Mat* jtw2j = nullptr) {
   const double c1 = std::cos(p[2]), s1 = std::sin(p[2]), c2 = std::cos(p[3]), s2 = std::sin(p[3]);
   const double b = p[6], k = 1.0 / (std::sqrt(2.0) * b), gk = 2.0 / std::sqrt(CV_PI) * k;
   double cost = 0;
-  if (jtj) *jtj = Mat::zeros(), *jtr = Vec::zeros();
-  if (jtw2j) *jtw2j = Mat::zeros();
+  double a[kParams][kParams] = {}, a2[kParams][kParams] = {}, g[kParams] = {};
   for (const Sample& s : samples) {
-    double ux = s.x - p[0], uy = s.y - p[1];
-    double d1 = -s1 * ux + c1 * uy, d2 = -s2 * ux + c2 * uy;  // signed distances to the lines
-    double e1 = std::erf(d1 * k), e2 = std::erf(d2 * k);
-    double r = p[4] + p[5] * e1 * e2 - s.value;
+    const double ux = s.x - p[0], uy = s.y - p[1];
+    const double d1 = -s1 * ux + c1 * uy, d2 = -s2 * ux + c2 * uy;  // signed distances to the lines
+    const double e1 = std::erf(d1 * k), e2 = std::erf(d2 * k);
+    const double r = p[4] + p[5] * e1 * e2 - s.value;
     cost += s.weight * r * r;
     if (!jtj) continue;
-    double g1 = gk * std::exp(-d1 * d1 * k * k), g2 = gk * std::exp(-d2 * d2 * k * k);
-    Vec j;
-    j[0] = p[5] * (g1 * s1 * e2 + e1 * g2 * s2);
-    j[1] = p[5] * (-g1 * c1 * e2 - e1 * g2 * c2);
-    j[2] = p[5] * g1 * (-(c1 * ux + s1 * uy)) * e2;
-    j[3] = p[5] * e1 * g2 * (-(c2 * ux + s2 * uy));
-    j[4] = 1.0;
-    j[5] = e1 * e2;
-    j[6] = p[5] * (g1 * (-d1 / b) * e2 + e1 * g2 * (-d2 / b));
-    *jtj += s.weight * (j * j.t());
-    *jtr += s.weight * r * j;
-    if (jtw2j) *jtw2j += (s.weight * s.weight) * (j * j.t());
+    const double g1 = gk * std::exp(-d1 * d1 * k * k), g2 = gk * std::exp(-d2 * d2 * k * k);
+    const double j[kParams] = {p[5] * (g1 * s1 * e2 + e1 * g2 * s2),
+                               p[5] * (-g1 * c1 * e2 - e1 * g2 * c2),
+                               p[5] * g1 * (-(c1 * ux + s1 * uy)) * e2,
+                               p[5] * e1 * g2 * (-(c2 * ux + s2 * uy)),
+                               1.0,
+                               e1 * e2,
+                               p[5] * (g1 * (-d1 / b) * e2 + e1 * g2 * (-d2 / b))};
+    const double w = s.weight, wr = w * r, w2 = w * w;
+    for (int i = 0; i < kParams; ++i) {
+      const double wji = w * j[i];
+      g[i] += wr * j[i];
+      for (int m = i; m < kParams; ++m) a[i][m] += wji * j[m];
+      if (jtw2j) {
+        const double w2ji = w2 * j[i];
+        for (int m = i; m < kParams; ++m) a2[i][m] += w2ji * j[m];
+      }
+    }
+  }
+  if (jtj) {
+    for (int i = 0; i < kParams; ++i) {
+      (*jtr)[i] = g[i];
+      for (int m = i; m < kParams; ++m) {
+        (*jtj)(i, m) = (*jtj)(m, i) = a[i][m];
+        if (jtw2j) (*jtw2j)(i, m) = (*jtw2j)(m, i) = a2[i][m];
+      }
+    }
   }
   return cost;
 }
@@ -157,8 +172,9 @@ RefinedCorner refine_edge_model(const cv::Mat& grey, cv::Point2d start, cv::Poin
       trial[6] = std::clamp(trial[6], 0.3, radius);
       Mat trial_jtj;
       Vec trial_jtr;
-      double trial_cost = evaluate(samples, trial, &trial_jtj, &trial_jtr);
+      const double trial_cost = evaluate(samples, trial, nullptr, nullptr);  // the normal equations only if taken
       if (trial_cost < cost) {
+        evaluate(samples, trial, &trial_jtj, &trial_jtr);
         bool small = std::hypot(step[0], step[1]) < 1e-4 || cost - trial_cost < 1e-8 * cost;
         p = trial, cost = trial_cost, jtj = trial_jtj, jtr = trial_jtr;
         lambda = std::max(lambda / 10, 1e-9);
