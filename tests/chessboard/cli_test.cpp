@@ -102,12 +102,15 @@ TEST_F(Cli, CalibrateWritesTheSolverResultKeys) {
   }
   fs::path result = dir / "RESULT.json";
   CommandResult r = goniocal("chessboard calibrate" + files + " -o " + result.string() + " --export-opencv " +
-                   (dir / "cam.yaml").string());
+                   (dir / "cam.yaml").string() + " --export-mrcal " + (dir / "cam.cameramodel").string());
   ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_TRUE(fs::exists(dir / "cam.cameramodel"));
   std::ifstream in(result);
   auto j = nlohmann::json::parse(in);
   EXPECT_EQ(j["model"], "zhang");
   EXPECT_NEAR(j["intrinsics"]["ax"].get<double>(), 700, 3);
+  EXPECT_TRUE(j["std"]["ax"].is_number());  // from the bundle adjustment's covariance
+  EXPECT_EQ(j["held"], nlohmann::json::array({"b1", "b2"}));
   EXPECT_TRUE(j.contains("residuals"));
   EXPECT_TRUE(j.contains("rms_px"));
   EXPECT_TRUE(fs::exists(dir / "cam.yaml"));
