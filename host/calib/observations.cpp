@@ -87,6 +87,8 @@ ObservationSet parse_observations_csv(std::string_view text, const std::string& 
     o.line = line_number;
     o.point = std::string(fields[static_cast<size_t>(column_index[0])]);
     if (o.point.empty()) bad_row(source, line_number, "field 'point' is empty");
+    // Written back first on its line, such an id would turn the row into a comment (and lose it).
+    if (o.point.front() == '#') bad_row(source, line_number, "field 'point' starts with '#', which marks a comment");
     o.psi_deg = parse_number(fields[static_cast<size_t>(column_index[1])], source, line_number, "psi_deg");
     o.phi_deg = parse_number(fields[static_cast<size_t>(column_index[2])], source, line_number, "phi_deg");
     o.u = parse_number(fields[static_cast<size_t>(column_index[3])], source, line_number, "u");

@@ -212,7 +212,9 @@ CalibrationResult result_from_json(std::string_view text, const std::string& whe
       r.correlation = Eigen::MatrixXd::Zero(n, n);
       for (Eigen::Index row = 0; row < n; ++row)
         for (Eigen::Index col = 0; col < n; ++col)
-          r.correlation(row, col) = number(m[static_cast<size_t>(row)][static_cast<size_t>(col)], where, "correlation.matrix");
+          // at(): a short row must be refused, not read past (const operator[] does not check;
+          // found by fuzz.result_json under ASan).
+          r.correlation(row, col) = number(m.at(static_cast<size_t>(row)).at(static_cast<size_t>(col)), where, "correlation.matrix");
     }
     if (j.contains("solver")) {
       const auto& s = j["solver"];

@@ -2,6 +2,7 @@
 // replayed through the same functions.
 #include <gtest/gtest.h>
 
+#include <nlohmann/json.hpp>
 #include <string>
 
 #include "calib/observations.h"
@@ -20,6 +21,37 @@ TEST(ObservationsRegression, HugeFiniteSpotSurvivesTheWriter) {
   EXPECT_DOUBLE_EQ(back.observations[0].u, 1e300);
   EXPECT_DOUBLE_EQ(back.observations[1].v, -1e300);
   EXPECT_EQ(back.observations[1].point, "A");
+}
+
+// Found by fuzz.observations_csv: with the point column not first, an id "#L1" was accepted, and
+// observations_to_csv (point first) turned its row into a comment: the row was lost on reading.
+TEST(ObservationsRegression, PointIdStartingWithHashIsRefused) {
+  try {
+    parse_observations_csv("u,v,psi_deg,phi_deg,point\n1,2,0,0,A\n3,4,1,1,#L1\n", "in.csv");
+    FAIL() << "accepted";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.kind(), ErrorKind::bad_input);
+    EXPECT_NE(std::string(e.what()).find("in.csv:3"), std::string::npos) << e.what();
+  }
+}
+
+// Found by fuzz.result_json under ASan: a correlation matrix with a short row was read past the
+// end of the row (const operator[] of nlohmann does not check bounds).
+TEST(ResultRegression, ShortCorrelationRowIsBadInputNotAnOverflow) {
+  CalibrationResult r;
+  r.model = "rotary";
+  r.correlation_names = {"ax", "ay"};
+  r.correlation = Eigen::MatrixXd::Identity(2, 2);
+  nlohmann::json j = nlohmann::json::parse(result_to_json(r));
+  ASSERT_NO_THROW(result_from_json(j.dump(), "whole.json"));  // the file is fine but for the row
+  j["correlation"]["matrix"][1] = nlohmann::json::array({0.0});
+  try {
+    result_from_json(j.dump(), "RESULT.json");
+    FAIL() << "accepted";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.kind(), ErrorKind::bad_input);
+    EXPECT_NE(std::string(e.what()).find("RESULT.json"), std::string::npos) << e.what();
+  }
 }
 
 // Found by fuzz.result_json: a number too large for a double is nlohmann's out_of_range, not a
