@@ -34,7 +34,7 @@ std::string crc_of(const std::string& text) {
 const char* kind_name(PositionKind k) { return k == PositionKind::zero_revisit ? "zero" : "grid"; }
 
 json to_json(const Observation& o) {
-  return {{"type", "position"},
+  json j = {{"type", "position"},
           {"index", o.index},
           {"pass", o.pass},
           {"point", o.point},
@@ -61,6 +61,13 @@ json to_json(const Observation& o) {
           {"snr", o.snr},
           {"size", o.size},
           {"spot_flags", o.spot_flags}};
+  if (!o.board_status.empty()) {
+    json corners = json::array();
+    for (const BoardCorner& c : o.corners) corners.push_back({c.id, c.u, c.v, c.sigma});
+    j["board_status"] = o.board_status;
+    j["corners"] = corners;
+  }
+  return j;
 }
 
 // A field that is JSON but not a value of its type (e.g. "index": 1e99): corruption, like a
@@ -104,6 +111,19 @@ Observation observation_from(const json& j) {
   o.snr = j.at("snr").get<double>();
   o.size = j.at("size").get<double>();
   o.spot_flags = whole<uint32_t>(j, "spot_flags");
+  if (j.contains("board_status")) {
+    o.board_status = j.at("board_status").get<std::string>();
+    for (const json& c : j.at("corners")) {
+      if (!c.is_array() || c.size() != 4) throw BadField("a corner is not [id, u, v, sigma]: " + c.dump());
+      const auto id = io::json_integer<int>(c.at(0));
+      if (!id) throw BadField("a corner's id is not an integer in range: " + c.at(0).dump());
+      BoardCorner corner{*id, c.at(1).get<double>(), c.at(2).get<double>(), c.at(3).get<double>()};
+      if (!std::isfinite(corner.u) || !std::isfinite(corner.v) || !std::isfinite(corner.sigma)) {
+        throw BadField("corner " + std::to_string(corner.id) + " is not finite");
+      }
+      o.corners.push_back(corner);
+    }
+  }
   return o;
 }
 
@@ -216,6 +236,12 @@ void JournalWriter::append_line(const std::string& json_text) {
 
 void JournalWriter::append(const Observation& observation) {
   const json record = to_json(observation);
+  for (const BoardCorner& c : observation.corners) {
+    if (!std::isfinite(c.u) || !std::isfinite(c.v) || !std::isfinite(c.sigma)) {
+      throw Error(ErrorKind::internal, "refusing to journal position " + std::to_string(observation.index) +
+                                           ": corner " + std::to_string(c.id) + " is not finite");
+    }
+  }
   for (const auto& [key, value] : record.items()) {
     // JSON has no NaN: it would be written as null and read back as corruption.
     if (value.is_number_float() && !std::isfinite(value.get<double>())) {

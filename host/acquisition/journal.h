@@ -16,7 +16,15 @@
 
 namespace goniocal::acquisition {
 
+// One numbered chessboard corner of a board view, pixels.
+struct BoardCorner {
+  int id = 0;
+  double u = 0, v = 0;
+  double sigma = 0;  // the detector's 1-sigma per coordinate (0: not estimated)
+};
+
 // One measured position: the firmware's latched encoder angles, never the commanded ones.
+// An LED plan journals the spot (u, v ...); a board plan the board's corners instead.
 struct Observation {
   int index = 0;  // PlannedPosition::index
   int pass = 0;
@@ -36,6 +44,8 @@ struct Observation {
   double sigma_u = 0, sigma_v = 0;  // scatter over the exposures (0 for one)
   double peak = 0, snr = 0, size = 0;
   uint32_t spot_flags = 0;
+  std::vector<BoardCorner> corners;  // board plans: the corners found, by id
+  std::string board_status;          // board plans: "ok", or why the view has no corners
 };
 
 // Something worth keeping that is not a measurement: a fault, a reconnect, a resume.

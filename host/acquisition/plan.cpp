@@ -112,7 +112,7 @@ Plan parse_plan(const std::string& json_text, const std::string& source) {
   refuse_unknown_keys(j,
                       {"psi", "phi", "serpentine", "passes", "exposures_per_position", "revisit_zero_every",
                        "correct_drift", "keep_frames", "exposure_us", "peak_target", "image_width", "image_height",
-                       "pixel_pitch_um", "focal_mm"},
+                       "pixel_pitch_um", "focal_mm", "board"},
                       "", source);
   Plan p;
   p.psi = axis(j, "psi", p.psi, source);
@@ -148,6 +148,19 @@ Plan parse_plan(const std::string& json_text, const std::string& source) {
     }
   }
   p.exposures_per_position = integer(j, "exposures_per_position", p.exposures_per_position, 1, 100, "", source);
+  if (j.contains("board")) {
+    if (!j.at("board").is_string()) bad(source, "'board' must be a board spec such as \"improved\" or \"plain:9x6:25\"");
+    p.board = j.at("board").get<std::string>();  // its spec is checked by the run, before anything moves
+    if (p.board.empty()) bad(source, "'board' is empty");
+    p.revisit_zero_every = 0;
+    if (j.contains("revisit_zero_every") && j.at("revisit_zero_every") != 0) {
+      bad(source, "'revisit_zero_every' measures an LED spot's drift; a board plan has no spot (leave it out)");
+    }
+    if (j.contains("passes") || j.contains("correct_drift")) {
+      bad(source, "'passes' and 'correct_drift' belong to LED plans, not to a board plan");
+    }
+    if (p.exposures_per_position != 1) bad(source, "a board plan takes one exposure per view");
+  }
   p.revisit_zero_every = integer(j, "revisit_zero_every", p.revisit_zero_every, 0, 100000, "", source);
   p.correct_drift = boolean(j, "correct_drift", p.correct_drift, source);
   p.keep_frames = boolean(j, "keep_frames", p.keep_frames, source);
@@ -193,6 +206,11 @@ std::string plan_to_json(const Plan& p) {
             {"image_height", p.image_height},
             {"pixel_pitch_um", p.pixel_pitch_um},
             {"focal_mm", p.focal_mm}};
+  if (!p.board.empty()) {
+    j["board"] = p.board;
+    j.erase("passes");
+    j.erase("correct_drift");
+  }
   return j.dump(2) + "\n";
 }
 

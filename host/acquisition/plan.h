@@ -32,9 +32,13 @@ struct Plan {
   bool serpentine = true;  // reverse phi on every other psi row: no long return moves
   std::vector<Pass> passes = {Pass{}};
   int exposures_per_position = 1;
-  int revisit_zero_every = 50;  // 0: never
+  int revisit_zero_every = 50;  // 0: never (and always for a board plan: no spot to drift)
   bool correct_drift = false;   // subtract the interpolated zero-position drift before solving
   bool keep_frames = false;     // store each frame's ROI in the run directory
+  // A board plan: the table turns the camera in front of a chessboard instead of an LED (the
+  // board spec as for `goniocal chessboard detect --board`, e.g. "improved"); each position is a
+  // view of the board, and the run ends with Zhang's calibration. "" = an LED plan.
+  std::string board;
   double exposure_us = 2000;
   double peak_target = 0.6;  // exposure control aims the spot's peak at this fraction of full scale
 

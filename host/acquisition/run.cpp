@@ -22,6 +22,8 @@
 #include "calib/rotary_solver.h"
 #include "calib/simulate.h"
 #include "camera/camera.h"
+#include "chessboard/calibrate.h"
+#include "chessboard/detect.h"
 #include "camera/exposure_control.h"
 #include "io/atomic_file.h"
 #include "io/error.h"
@@ -42,6 +44,7 @@ using nlohmann::json;
 constexpr auto kMoveTimeout = 120s;    // a move across the whole range with settling
 constexpr auto kHomeTimeout = 600s;
 constexpr auto kFrameTimeout = 3s;     // trigger edge to complete frame on the host
+constexpr auto kBoardFrameTimeout = 15s;  // a whole-sensor frame of a board view
 constexpr auto kPrimeTimeout = 300ms;   // the throw-away frame after a stream start
 constexpr double kExpectedCentroidNoisePx = 0.06;  // the published experiment's residual RMS
 
@@ -123,7 +126,15 @@ struct Retry {
 class Session {
  public:
   Session(const Plan& plan, const RunOptions& options)
-      : plan_(plan), options_(options), predictor_(plan), exposure_us_(plan.exposure_us) {}
+      : plan_(plan), options_(options), predictor_(plan), exposure_us_(plan.exposure_us) {
+    if (!plan.board.empty()) {
+      try {
+        board_ = chessboard::parse_board_spec(plan.board);
+      } catch (const Error& e) {
+        throw Error(ErrorKind::bad_input, std::string("the plan's 'board': ") + e.what());
+      }
+    }
+  }
 
   RunSummary run();
 
@@ -140,6 +151,12 @@ class Session {
   void home_if_needed();
   void start_pass(int pass);
   Observation measure(const PlannedPosition& position);
+  Observation measure_board_view(const PlannedPosition& position);
+  void move_to(const PlannedPosition& position);
+  // What every position records: where it was, the latched angles averaged over the triggers,
+  // the first frame's identity.
+  Observation record(const PlannedPosition& position, const std::vector<gp_triggered_event>& triggers,
+                     const camera::Frame& first_frame) const;
   // The camera-side ROI of `size` (default RunOptions::roi_size) around `centre`, or the full
   // sensor; the stream restarts only when it changes.
   void configure_roi(const std::optional<Eigen::Vector2d>& centre, int size = 0);
@@ -150,7 +167,7 @@ class Session {
   };
   Shot shoot(uint32_t after_count, const PlannedPosition& position);
   gp_triggered_event await_trigger(uint32_t after_count, const PlannedPosition& position);
-  camera::Frame await_frame();
+  camera::Frame await_frame(std::chrono::milliseconds timeout = kFrameTimeout);
   void recover(const std::string& cause, const std::string& what, int attempt);
   void prime_stream();
   void keep_frame(const PlannedPosition& position, const camera::Frame& frame);
@@ -177,6 +194,7 @@ class Session {
   std::unique_ptr<JournalWriter> journal_;
   std::map<int, std::pair<double, double>> zero_spot_;  // pass -> first zero spot
   std::optional<Observation> last_measured_;             // from the journal, on resume
+  std::optional<chessboard::BoardSpec> board_;           // a board plan's board
   RunSummary summary_;
 };
 
@@ -350,8 +368,8 @@ gp_triggered_event Session::await_trigger(uint32_t after_count, const PlannedPos
   }
 }
 
-camera::Frame Session::await_frame() {
-  auto frame = camera_->next_frame(kFrameTimeout);
+camera::Frame Session::await_frame(std::chrono::milliseconds timeout) {
+  auto frame = camera_->next_frame(timeout);
   if (!frame) throw Retry{"no_frame", "the camera delivered no frame for the trigger", true};
   return std::move(*frame);
 }
@@ -390,16 +408,7 @@ Observation Session::measure(const PlannedPosition& position) {
   const std::vector<cv::Point2d> tiles =
       predicted ? std::vector<cv::Point2d>{} : search_tiles(plan_.image_width, plan_.image_height, search_tile_);
   configure_roi(predicted ? predicted : Eigen::Vector2d(tiles.front().x, tiles.front().y), predicted ? 0 : search_tile_);
-  while (camera_->next_frame(0ms)) {
-  }  // a late frame of an abandoned attempt must not be taken for this one
-  rig_->clear_events();
-  gp_move_request move{};
-  move.axis_mask = GP_AXIS_MASK_ALL;
-  move.mode = GP_MOVE_ABSOLUTE;
-  move.flags = GP_MOVE_TRIGGER_WHEN_SETTLED;
-  move.target[0] = to_counts(position.psi_deg, 0);
-  move.target[1] = to_counts(position.phi_deg, 1);
-  rig_->move(move);
+  move_to(position);
   Shot shot = shoot(trigger_count_, position);
 
   if (!predicted) {  // search the tiles until the spot shows, then centre on it
@@ -446,35 +455,62 @@ Observation Session::measure(const PlannedPosition& position) {
     triggers.push_back(shot.trigger);
   }
 
-  Observation o;
-  o.index = position.index;
-  o.pass = position.pass;
-  o.point = plan_.passes[static_cast<size_t>(position.pass)].point_id;
-  o.kind = position.kind;
-  o.commanded_psi_deg = position.psi_deg;
-  o.commanded_phi_deg = position.phi_deg;
+  Observation o = record(position, triggers, first_frame);
   double su = 0, sv = 0, sp = 0, sf = 0;
-  int64_t cpsi = 0, cphi = 0;
-  for (size_t k = 0; k < spots.size(); ++k) {
-    su += spots[k].u;
-    sv += spots[k].v;
-    cpsi += triggers[k].encoder[0];
-    cphi += triggers[k].encoder[1];
+  for (const auto& s : spots) {
+    su += s.u;
+    sv += s.v;
   }
   const double n = static_cast<double>(spots.size());
   o.u = su / n;
   o.v = sv / n;
-  o.latched_psi_counts = static_cast<int32_t>(std::llround(static_cast<double>(cpsi) / n));
-  o.latched_phi_counts = static_cast<int32_t>(std::llround(static_cast<double>(cphi) / n));
-  o.psi_deg = static_cast<double>(cpsi) / n * 360.0 / identity_.counts_per_rev[0];
-  o.phi_deg = static_cast<double>(cphi) / n * 360.0 / identity_.counts_per_rev[1];
   for (const auto& s : spots) {
     sp += (s.u - o.u) * (s.u - o.u);
     sf += (s.v - o.v) * (s.v - o.v);
   }
   o.sigma_u = spots.size() > 1 ? std::sqrt(sp / (n - 1)) : 0;
   o.sigma_v = spots.size() > 1 ? std::sqrt(sf / (n - 1)) : 0;
-  o.exposures = static_cast<int>(spots.size());
+  o.peak = spots.front().peak;
+  o.snr = spots.front().snr;
+  o.size = spots.front().size;
+  o.spot_flags = spots.front().flags;
+  return o;
+}
+
+// The move that ends in a trigger once the encoders say the table has settled.
+void Session::move_to(const PlannedPosition& position) {
+  while (camera_->next_frame(0ms)) {
+  }  // a late frame of an abandoned attempt must not be taken for this one
+  rig_->clear_events();
+  gp_move_request move{};
+  move.axis_mask = GP_AXIS_MASK_ALL;
+  move.mode = GP_MOVE_ABSOLUTE;
+  move.flags = GP_MOVE_TRIGGER_WHEN_SETTLED;
+  move.target[0] = to_counts(position.psi_deg, 0);
+  move.target[1] = to_counts(position.phi_deg, 1);
+  rig_->move(move);
+}
+
+Observation Session::record(const PlannedPosition& position, const std::vector<gp_triggered_event>& triggers,
+                            const camera::Frame& first_frame) const {
+  Observation o;
+  o.index = position.index;
+  o.pass = position.pass;
+  o.point = board_ ? "board" : plan_.passes[static_cast<size_t>(position.pass)].point_id;
+  o.kind = position.kind;
+  o.commanded_psi_deg = position.psi_deg;
+  o.commanded_phi_deg = position.phi_deg;
+  int64_t cpsi = 0, cphi = 0;
+  for (const gp_triggered_event& t : triggers) {
+    cpsi += t.encoder[0];
+    cphi += t.encoder[1];
+  }
+  const double n = static_cast<double>(triggers.size());
+  o.latched_psi_counts = static_cast<int32_t>(std::llround(static_cast<double>(cpsi) / n));
+  o.latched_phi_counts = static_cast<int32_t>(std::llround(static_cast<double>(cphi) / n));
+  o.psi_deg = static_cast<double>(cpsi) / n * 360.0 / identity_.counts_per_rev[0];
+  o.phi_deg = static_cast<double>(cphi) / n * 360.0 / identity_.counts_per_rev[1];
+  o.exposures = static_cast<int>(triggers.size());
   o.trigger_count = triggers.front().trigger_count;
   o.mcu_ticks = triggers.front().timestamp_ticks;
   o.settle_ms = 1000.0 * triggers.front().settle_time_ticks / std::max<uint32_t>(1, identity_.tick_hz);
@@ -482,10 +518,29 @@ Observation Session::measure(const PlannedPosition& position) {
   o.camera_timestamp_ns = first_frame.camera_timestamp_ns;
   o.host_timestamp_ns = static_cast<uint64_t>(first_frame.host_timestamp_ns);
   o.exposure_us = exposure_us_;
-  o.peak = spots.front().peak;
-  o.snr = spots.front().snr;
-  o.size = spots.front().size;
-  o.spot_flags = spots.front().flags;
+  return o;
+}
+
+// A board plan's position: the whole sensor, one trigger, the board's corners. A view without
+// the board (it left the field, or the detector refused it) is journaled with the reason: it is
+// a fact about that position, not a fault to retry.
+Observation Session::measure_board_view(const PlannedPosition& position) {
+  configure_roi(std::nullopt);
+  move_to(position);
+  const gp_triggered_event trigger = await_trigger(trigger_count_, position);
+  trigger_count_ = trigger.trigger_count;
+  const camera::Frame frame = await_frame(kBoardFrameTimeout);
+  if (plan_.keep_frames) keep_frame(position, frame);
+  const chessboard::Detection detection = chessboard::detect_board(frame.image, *board_);
+  Observation o = record(position, {trigger}, frame);
+  o.board_status = detection.ok ? "ok" : detection.reason;
+  if (detection.ok) {
+    for (const chessboard::DetectedCorner& c : detection.corners) {
+      o.corners.push_back({c.id, c.position.x + roi_.x, c.position.y + roi_.y, c.sigma});
+    }
+  } else {
+    log("position " + std::to_string(position.index) + ": no board view (" + detection.reason + ")");
+  }
   return o;
 }
 
@@ -626,10 +681,11 @@ RunSummary Session::measure_all() {
     }
     for (int attempt = 1;; ++attempt) {
       try {
-        Observation o = measure(position);
+        Observation o = board_ ? measure_board_view(position) : measure(position);
         journal_->append(o);
         done.insert(position.index);
         summary_.positions_measured++;
+        if (board_) break;
         if (position.kind == PositionKind::zero_revisit) zero_spot_.try_emplace(position.pass, o.u, o.v);
         if (!predictor_.ready()) predictor_.learn(position.psi_deg, position.phi_deg, o.u, o.v);
         predictor_.observed(position.psi_deg, position.phi_deg, o.u, o.v);
@@ -685,6 +741,55 @@ RunSummary Session::measure_all() {
 
 }  // namespace
 
+namespace {
+
+// A board plan's end: Zhang's calibration on the journaled corners of every view that saw the
+// board, written like any other result.
+std::filesystem::path solve_board_views(const std::filesystem::path& directory, const Plan& plan,
+                                        const JournalContents& journal,
+                                        const std::function<void(const std::string&)>& log) {
+  const chessboard::BoardSpec board = chessboard::parse_board_spec(plan.board);
+  std::vector<chessboard::CalibrationView> views;
+  std::vector<std::string> skipped;
+  for (const Observation& o : journal.observations) {
+    if (o.board_status != "ok") {
+      skipped.push_back("position " + std::to_string(o.index) + ": " + o.board_status);
+      continue;
+    }
+    chessboard::CalibrationView view;
+    view.name = fmt("position-%05d", o.index);
+    view.image_size = cv::Size(plan.image_width, plan.image_height);
+    for (const BoardCorner& c : o.corners) view.corners.push_back({c.id, cv::Point2d(c.u, c.v), c.sigma});
+    views.push_back(std::move(view));
+  }
+  log(fmt("board: %zu views with the board of %zu positions", views.size(), journal.observations.size()));
+  chessboard::ZhangOptions options;
+  options.pixel_pitch_um = plan.pixel_pitch_um;
+  options.focal_mm = plan.focal_mm;
+  chessboard::ZhangCalibration zhang;
+  try {
+    zhang = chessboard::calibrate_zhang(views, board, options);
+  } catch (const Error& e) {
+    throw Error(e.kind(), std::string(e.what()) + " (from the journal " + (directory / "journal").string() + ": " +
+                              std::to_string(views.size()) + " views with the board, " +
+                              std::to_string(skipped.size()) + " without)");
+  }
+  calib::CalibrationResult& result = zhang.result;
+  for (const std::string& s : skipped) result.warnings.push_back("view skipped: " + s);
+  for (const chessboard::ViewFit& v : zhang.views) {
+    if (v.outlier) log(fmt("board: %s is an outlier view (RMS %.3f px), left out", v.name.c_str(), v.rms_px));
+  }
+  const auto path = directory / "RESULT.json";
+  calib::write_result_json(path, result);
+  const calib::OpenCvFit fit = calib::fit_opencv_model(result);
+  calib::export_opencv_yaml(result, fit, directory / "camera.yaml");
+  calib::export_mrcal_cameramodel(result, fit, directory / "camera.cameramodel");
+  report::write_report(result, directory / "report");
+  return path;
+}
+
+}  // namespace
+
 double max_zero_drift_px(const JournalContents& journal) {
   std::map<int, std::pair<double, double>> first;
   double drift = 0;
@@ -708,6 +813,7 @@ std::filesystem::path solve_run_directory(const std::filesystem::path& directory
     else std::fprintf(stderr, "%s\n", s.c_str());
   };
   const JournalContents journal = read_journal(directory / "journal");
+  if (!plan.board.empty()) return solve_board_views(directory, plan, journal, log);
   calib::ObservationSet set;
   set.source = (directory / "journal").string();
   // Zero revisits measure drift: the interpolated drift at each position, per pass.
@@ -778,12 +884,16 @@ std::string describe_plan(const Plan& plan) {
   size_t grid = 0;
   for (const auto& p : all) grid += p.kind == PositionKind::grid;
   std::ostringstream out;
-  out << "plan: " << all.size() << " positions (" << grid << " grid, " << all.size() - grid
-      << " zero revisits) in " << plan.passes.size() << " pass(es)\n";
+  if (!plan.board.empty()) {
+    out << "plan: " << all.size() << " views of the board " << plan.board << "\n";
+  } else {
+    out << "plan: " << all.size() << " positions (" << grid << " grid, " << all.size() - grid
+        << " zero revisits) in " << plan.passes.size() << " pass(es)\n";
+  }
   out << "  psi " << plan.psi.from_deg << ".." << plan.psi.to_deg << " step " << plan.psi.step_deg << " deg, phi "
       << plan.phi.from_deg << ".." << plan.phi.to_deg << " step " << plan.phi.step_deg << " deg"
       << (plan.serpentine ? ", serpentine" : "") << ", " << plan.exposures_per_position << " exposure(s) each\n";
-  for (size_t i = 0; i < plan.passes.size(); ++i) {
+  for (size_t i = 0; plan.board.empty() && i < plan.passes.size(); ++i) {
     out << "  pass " << i << ": point " << plan.passes[i].point_id << " at " << plan.passes[i].distance_m << " m"
         << (plan.passes[i].prompt.empty() ? "" : " (prompt: " + plan.passes[i].prompt + ")") << "\n";
   }
@@ -794,6 +904,7 @@ std::string describe_plan(const Plan& plan) {
     seconds += 2.0 + step * 1.0 + 0.05 * plan.exposures_per_position;
   }
   out << "  estimated duration on a real table: " << io::format_duration(seconds) << "\n";
+  if (!plan.board.empty()) return out.str();  // the board's views are predicted by nothing simpler than running them
 
   // The calibration this plan can give: the same grid and LEDs simulated with the nominal camera
   // at the published experiment's centroid noise, solved as the run will be.

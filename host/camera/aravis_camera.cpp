@@ -31,8 +31,15 @@ std::optional<PixelFormat> from_arv_pixel_format(ArvPixelFormat format) {
 }
 
 // Takes ownership of a GError and throws it as our error, naming the camera and the step.
+// A camera that does not answer is a device problem whatever the step (a refused value is the
+// caller's kind): the run loop retries and reopens on device errors, never on bad input.
 void check(GError* error, ErrorKind kind, const std::string& what) {
   if (!error) return;
+  if (error->domain == ARV_DEVICE_ERROR &&
+      (error->code == ARV_DEVICE_ERROR_TIMEOUT || error->code == ARV_DEVICE_ERROR_NOT_CONNECTED ||
+       error->code == ARV_DEVICE_ERROR_TRANSFER_ERROR || error->code == ARV_DEVICE_ERROR_PROTOCOL_ERROR)) {
+    kind = ErrorKind::device;
+  }
   const std::string message = what + ": " + error->message;
   g_error_free(error);
   throw Error(kind, message);

@@ -11,6 +11,11 @@
 #include <sstream>
 
 #include "calib/rotary_solver.h"
+#include "chessboard/detect.h"
+#include "model/camera_model.h"
+
+#include <Eigen/Geometry>
+#include <opencv2/calib3d.hpp>
 #include "io/error.h"
 
 namespace goniocal::emulation {
@@ -88,6 +93,30 @@ Scene load_scene(const std::string& path) {
         bad(path, "'drift_px_per_hour' must be an array of 2 finite numbers [du, dv]");
       }
       scene.drift_px_per_hour = {value[0].get<double>(), value[1].get<double>()};
+    } else if (key == "board") {
+      if (!value.is_object()) bad(path, "'board' must be an object {spec, distance_m, rotation_deg}");
+      SceneBoard board;
+      for (const auto& [name, x] : value.items()) {
+        if (name == "spec") {
+          if (!x.is_string()) bad(path, "'board.spec' must be a board spec such as \"improved\"");
+          board.spec = x.get<std::string>();
+        } else if (name == "distance_m") {
+          if (!x.is_number() || !(x.get<double>() > 0.05 && x.get<double>() < 1000)) {
+            bad(path, "'board.distance_m' must be a distance in metres (0.05..1000)");
+          }
+          board.distance_m = x.get<double>();
+        } else if (name == "rotation_deg") {
+          board.rotation_deg = vector3(value, name, path);
+        } else {
+          bad(path, "unknown key 'board." + name + "'");
+        }
+      }
+      try {
+        (void)chessboard::parse_board_spec(board.spec);
+      } catch (const Error& e) {
+        bad(path, std::string("'board.spec': ") + e.what());
+      }
+      scene.board = board;
     } else if (key == "lit") {
       if (!value.is_string()) bad(path, "'lit' must be a point id");
       scene.lit_point = value.get<std::string>();
@@ -107,6 +136,23 @@ EmulatedRig::EmulatedRig(const sim::EmulatorOptions& emulator_options, const Sce
   truth_only.noise_px = 0;
   truth_ = calib::simulate(truth_only).truth;
   lit_ = scene.lit_point.empty() ? scene.truth.points.front().id : scene.lit_point;
+  if (scene.board) {
+    // The spec owns what the shape's colour function reads: keep both alive together.
+    auto spec = std::make_shared<chessboard::BoardSpec>(chessboard::parse_board_spec(scene.board->spec));
+    chessboard::PrintedShape shape = spec->improved  ? chessboard::printed_shape(spec->improved_board)
+                                     : spec->charuco ? chessboard::printed_shape(spec->charuco_board)
+                                                     : chessboard::printed_shape(spec->plain_board);
+    if (!shape.keep_alive) shape.keep_alive = spec;
+    const double square = board_square_mm_ = spec->square_mm();
+    const cv::Rect2d paper = shape.paper;
+    board_shape_ = std::make_shared<const chessboard::PrintedShape>(std::move(shape));
+    const Eigen::Vector3d r = scene.board->rotation_deg * (M_PI / 180.0);
+    world_from_board_ = (Eigen::AngleAxisd(r.z(), Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(r.y(), Eigen::Vector3d::UnitY()) *
+                         Eigen::AngleAxisd(r.x(), Eigen::Vector3d::UnitX()))
+                            .toRotationMatrix();
+    const Eigen::Vector3d centre_mm((paper.x + paper.width / 2) * square, (paper.y + paper.height / 2) * square, 0);
+    world_board_origin_mm_ = Eigen::Vector3d(0, 0, scene.board->distance_m * 1000.0) - world_from_board_ * centre_mm;
+  }
   camera_ = std::make_unique<VirtualCamera>(camera);
   emulator_ = std::make_unique<sim::Emulator>(emulator_options);
   emulator_->add_trigger_hook([this](const sim::TriggerEvent& event) { on_trigger(event); });
@@ -119,7 +165,29 @@ EmulatedRig::~EmulatedRig() {
   if (!control_path_.empty()) ::unlink(control_path_.c_str());
 }
 
+BoardInView EmulatedRig::board_at(double psi_deg, double phi_deg) const {
+  // p_C = R_RC R_i p_table + t_RC, with the board's points in the table frame at zero.
+  const Eigen::Matrix3d table = model::table_rotation(psi_deg * M_PI / 180.0, phi_deg * M_PI / 180.0);
+  const Eigen::Matrix3d camera_from_board = truth_.R_rc * table * world_from_board_;
+  Eigen::Vector3d t = truth_.R_rc * table * world_board_origin_mm_;
+  if (truth_.t_rc_mm) t += *truth_.t_rc_mm;
+  cv::Matx33d rotation;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) rotation(i, j) = camera_from_board(i, j);
+  cv::Vec3d rvec;
+  cv::Rodrigues(rotation, rvec);
+  return {board_shape_,
+          std::make_shared<chessboard::ModelCameraView>(truth_.intrinsics, rvec, cv::Vec3d(t.x(), t.y(), t.z()), board_square_mm_)};
+}
+
 void EmulatedRig::on_trigger(const sim::TriggerEvent& event) {
+  if (board_shape_) {
+    // The scene is the table's angle to 0.01 deg, as for the LED.
+    const auto key = std::hash<std::string>{}("board@" + std::to_string(std::lround(event.from_index_deg[0] * 100)) + "," +
+                                              std::to_string(std::lround(event.from_index_deg[1] * 100)));
+    camera_->trigger(board_at(event.from_index_deg[0], event.from_index_deg[1]), key);
+    return;
+  }
   std::string lit;
   {
     std::lock_guard lock(lit_mutex_);

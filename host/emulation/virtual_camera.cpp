@@ -1,10 +1,13 @@
 #include "emulation/virtual_camera.h"
 
 #include <arv.h>
+#include <fcntl.h>
+#include <sys/file.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -49,11 +52,77 @@ std::pair<double, double> gaussian_pair(uint64_t key) {
   return {r * std::cos(2 * M_PI * u2), r * std::sin(2 * M_PI * u2)};
 }
 
+// Shot and read noise from a hash of (scene, absolute pixel): the same scene gives the same
+// noise whatever the ROI, and a sub-pixel change of the spot does not reshuffle it. `mean` is the
+// noise-free image in output grey levels (CV_64F); `offset` is the ROI's place on the sensor.
+cv::Mat with_sensor_noise(const cv::Mat& mean, cv::Point offset, const VirtualCameraOptions& options, bool sixteen,
+                          uint64_t key) {
+  const double scale = sixteen ? 256.0 : 1.0, full_scale = sixteen ? 65535.0 : 255.0;
+  const double gain = options.electrons_per_dn / scale;
+  const double read_noise = options.read_noise_dn * scale;
+  cv::Mat image(mean.size(), sixteen ? CV_16U : CV_8U);
+  for (int y = 0; y < mean.rows; ++y) {
+    for (int x = 0; x < mean.cols; ++x) {
+      const double m = mean.at<double>(y, x);
+      const uint64_t pixel = (static_cast<uint64_t>(y + offset.y) << 32) | static_cast<uint64_t>(x + offset.x);
+      const auto [z1, z2] = gaussian_pair(key ^ (pixel * 0xD1B54A32D192ED03ull));
+      const double value = std::clamp(std::round(m + std::sqrt(std::max(m, 0.0) / gain) * z1 + read_noise * z2), 0.0, full_scale);
+      if (sixteen) image.at<uint16_t>(y, x) = static_cast<uint16_t>(value);
+      else image.at<uint8_t>(y, x) = static_cast<uint8_t>(value);
+    }
+  }
+  return image;
+}
+
+// The board as the ROI sees it: the full-sensor view shifted by the ROI's offset.
+class RoiView : public chessboard::BoardView {
+ public:
+  RoiView(std::shared_ptr<const chessboard::BoardView> sensor, cv::Point2d offset)
+      : sensor_(std::move(sensor)), offset_(offset) {}
+  bool board_to_pixel(cv::Point2d board, cv::Point2d& pixel) const override {
+    if (!sensor_->board_to_pixel(board, pixel)) return false;
+    pixel -= offset_;
+    return true;
+  }
+  bool pixel_to_board(cv::Point2d pixel, cv::Point2d& board) const override {
+    return sensor_->pixel_to_board(pixel + offset_, board);
+  }
+
+ private:
+  std::shared_ptr<const chessboard::BoardView> sensor_;
+  cv::Point2d offset_;
+};
+
+// The printed board, noise-free, in 8-bit grey levels (CV_64F): paper and ink lit evenly.
+cv::Mat render_board(const BoardInView& board, cv::Rect roi) {
+  chessboard::SceneBoard scene_board{*board.shape, std::make_shared<RoiView>(board.view, cv::Point2d(roi.x, roi.y))};
+  chessboard::RenderStyle style;
+  style.background = 60;
+  style.black = 25;
+  style.white = 200;
+  style.supersampling = 4;
+  return chessboard::render_scene_exact(roi.size(), {scene_board}, style);
+}
+
 }  // namespace
 
 VirtualCamera::VirtualCamera(const VirtualCameraOptions& options) : options_(options), rng_(options.seed) {
   if (options.serial.empty() || options.serial.size() > 15) {
     throw Error(ErrorKind::usage, "camera serial '" + options.serial + "' must have 1 to 15 characters");
+  }
+  // One fake camera per address and port: a second one would bind only the broadcast port and
+  // answer discovery while the first serves the control traffic. Emulators on one machine (a
+  // user's demo beside a test run) therefore take turns.
+  const auto lock_path = std::filesystem::temp_directory_path() / ("goniocal-gige-" + options.interface_address + ".lock");
+  lock_fd_ = ::open(lock_path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0666);
+  if (lock_fd_ < 0) throw Error(ErrorKind::io, "cannot open the camera lock " + lock_path.string() + ": " + std::strerror(errno));
+  if (::flock(lock_fd_, LOCK_EX | LOCK_NB) != 0) {
+    std::fprintf(stderr, "waiting for another emulated camera to release %s:3956 (lock %s)\n",
+                 options.interface_address.c_str(), lock_path.c_str());
+    if (::flock(lock_fd_, LOCK_EX) != 0) {
+      ::close(lock_fd_);
+      throw Error(ErrorKind::io, "cannot take the camera lock " + lock_path.string() + ": " + std::strerror(errno));
+    }
   }
   genicam_path_ = (std::filesystem::temp_directory_path() /
                    ("goniocal-rig-camera-" + std::to_string(::getpid()) + ".xml"))
@@ -63,6 +132,7 @@ VirtualCamera::VirtualCamera(const VirtualCameraOptions& options) : options_(opt
   if (!camera_ || !arv_gv_fake_camera_is_running(camera_) || !ARV_IS_FAKE_CAMERA(arv_gv_fake_camera_get_fake_camera(camera_))) {
     g_clear_object(&camera_);
     std::filesystem::remove(genicam_path_);
+    ::close(lock_fd_);
     throw Error(ErrorKind::device, "the emulated camera cannot serve GigE Vision on " + options.interface_address +
                                        " (is another fake camera bound to port 3956?)");
   }
@@ -80,6 +150,7 @@ VirtualCamera::~VirtualCamera() {
   vanish();
   std::error_code ignored;
   std::filesystem::remove(genicam_path_, ignored);
+  ::close(lock_fd_);  // releases the address for the next emulator
 }
 
 ArvFakeCamera* VirtualCamera::fake() const { return arv_gv_fake_camera_get_fake_camera(camera_); }
@@ -87,6 +158,12 @@ ArvFakeCamera* VirtualCamera::fake() const { return arv_gv_fake_camera_get_fake_
 std::string VirtualCamera::device_id() const { return "Aravis-Fake-" + options_.serial; }
 
 void VirtualCamera::trigger(std::optional<SpotInView> spot, uint64_t scene_key) {
+  queue({spot, std::nullopt, scene_key});
+}
+
+void VirtualCamera::trigger(const BoardInView& board, uint64_t scene_key) { queue({std::nullopt, board, scene_key}); }
+
+void VirtualCamera::queue(PendingFrame frame) {
   std::lock_guard lock(mutex_);
   if (!camera_) return;
   ++triggers_;
@@ -94,7 +171,7 @@ void VirtualCamera::trigger(std::optional<SpotInView> spot, uint64_t scene_key) 
     ++dropped_;  // the trigger pulse was missed: no exposure, no frame
     return;
   }
-  pending_.push_back({spot, scene_key});
+  pending_.push_back(std::move(frame));
   arv_fake_camera_write_register(fake(), ARV_FAKE_CAMERA_REGISTER_TRIGGER_SOFTWARE, 1);
 }
 
@@ -138,38 +215,28 @@ void VirtualCamera::fill(ArvBuffer* buffer, void* user, uint32_t exposure_us, ui
   arv_fake_camera_read_register(self->fake(), ARV_FAKE_CAMERA_REGISTER_Y_OFFSET, &y0);
   const int width = arv_buffer_get_image_width(buffer), height = arv_buffer_get_image_height(buffer);
   const bool sixteen = pixel_format == ARV_PIXEL_FORMAT_MONO_16;
-
-  vision::SpotScene scene;  // noise-free: the noise is added below, per sensor pixel
-  scene.width = width;
-  scene.height = height;
+  const cv::Rect roi(static_cast<int>(x0), static_cast<int>(y0), width, height);
   const double scale = sixteen ? 256.0 : 1.0;
-  scene.background = self->options_.background_dn * scale;
-  if (spot) {
-    vision::RenderedSpot s;
-    s.u = spot->u - x0;
-    s.v = spot->v - y0;
-    s.size = self->options_.spot_sigma_px;
-    s.flux = self->options_.flux_dn_per_us * exposure_us * scale;
-    scene.spots.push_back(s);
-  }
-  const cv::Mat expected = vision::render_expected(scene);
-  // Shot and read noise from a hash of (scene, absolute pixel): the same scene gives the same
-  // noise whatever the ROI, and a sub-pixel change of the spot does not reshuffle it.
-  const double full_scale = sixteen ? 65535.0 : 255.0;
-  const double gain = self->options_.electrons_per_dn / scale;
-  const double read_noise = self->options_.read_noise_dn * scale;
-  const uint64_t key = self->options_.seed * 0x9E3779B97F4A7C15ull ^ pending.scene_key;
-  cv::Mat image(height, width, sixteen ? CV_16U : CV_8U);
-  for (int y = 0; y < height; ++y) {
-    for (int x = 0; x < width; ++x) {
-      const double mean = expected.at<double>(y, x);
-      const uint64_t pixel = (static_cast<uint64_t>(y + static_cast<int>(y0)) << 32) | static_cast<uint64_t>(x + static_cast<int>(x0));
-      const auto [z1, z2] = gaussian_pair(key ^ (pixel * 0xD1B54A32D192ED03ull));
-      const double value = std::clamp(std::round(mean + std::sqrt(std::max(mean, 0.0) / gain) * z1 + read_noise * z2), 0.0, full_scale);
-      if (sixteen) image.at<uint16_t>(y, x) = static_cast<uint16_t>(value);
-      else image.at<uint8_t>(y, x) = static_cast<uint8_t>(value);
+  cv::Mat expected;  // noise-free, in output grey levels
+  if (pending.board) {
+    expected = render_board(*pending.board, roi) * scale;
+  } else {
+    vision::SpotScene scene;
+    scene.width = width;
+    scene.height = height;
+    scene.background = self->options_.background_dn * scale;
+    if (spot) {
+      vision::RenderedSpot s;
+      s.u = spot->u - x0;
+      s.v = spot->v - y0;
+      s.size = self->options_.spot_sigma_px;
+      s.flux = self->options_.flux_dn_per_us * exposure_us * scale;
+      scene.spots.push_back(s);
     }
+    expected = vision::render_expected(scene);
   }
+  const cv::Mat image =
+      with_sensor_noise(expected, roi.tl(), self->options_, sixteen, self->options_.seed * 0x9E3779B97F4A7C15ull ^ pending.scene_key);
   // The buffer reports no size while being filled; the fake camera sized it for this payload.
   auto* data = static_cast<uint8_t*>(const_cast<void*>(arv_buffer_get_data(buffer, nullptr)));
   const size_t row = static_cast<size_t>(width) * (sixteen ? 2 : 1);

@@ -20,6 +20,7 @@
 #include <random>
 #include <string>
 
+#include "chessboard/render.h"
 #include "vision/spot_render.h"
 
 typedef struct _ArvGvFakeCamera ArvGvFakeCamera;
@@ -31,6 +32,13 @@ namespace goniocal::emulation {
 // Where the LED's image falls for one trigger, in full-sensor pixels; nullopt: not in view.
 struct SpotInView {
   double u = 0, v = 0;
+};
+
+// A chessboard in front of the camera for one trigger: its printed shape and how it maps onto
+// the full sensor (the camera's true model at the table's true angles).
+struct BoardInView {
+  std::shared_ptr<const chessboard::PrintedShape> shape;
+  std::shared_ptr<const chessboard::BoardView> view;
 };
 
 struct VirtualCameraOptions {
@@ -62,6 +70,9 @@ class VirtualCamera {
   // noise it saw before, and an interrupted run can be compared with an uninterrupted one.
   // Queues the image and releases one frame.
   void trigger(std::optional<SpotInView> spot, uint64_t scene_key);
+  // The same for a board scene: the frame shows the board (exact area-sampled render, the
+  // camera's noise), whatever the exposure.
+  void trigger(const BoardInView& board, uint64_t scene_key);
 
   void set_drop_ratio(double ratio);
   void vanish();  // as if unplugged: the camera stops answering for good
@@ -75,13 +86,16 @@ class VirtualCamera {
   ArvFakeCamera* fake() const;
 
   VirtualCameraOptions options_;
+  int lock_fd_ = -1;  // flock on the address: one emulated camera per address at a time
   std::string genicam_path_;
   ArvGvFakeCamera* camera_ = nullptr;
   mutable std::mutex mutex_;
   struct PendingFrame {
     std::optional<SpotInView> spot;
+    std::optional<BoardInView> board;
     uint64_t scene_key = 0;
   };
+  void queue(PendingFrame frame);
   std::deque<PendingFrame> pending_;
   std::mt19937_64 rng_;
   uint64_t triggers_ = 0, rendered_ = 0, dropped_ = 0;

@@ -5,6 +5,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <fstream>
 #include <random>
 #include <thread>
@@ -56,6 +57,39 @@ TEST(Journal, RecordsRoundTripExactly) {
   ASSERT_EQ(c.notes.size(), 1u);
   EXPECT_EQ(c.notes[0].message, "resumed after a crash");
   EXPECT_EQ(c.torn_bytes, 0u);
+}
+
+TEST(Journal, BoardViewsKeepTheirCornersAndWhyAViewHasNone) {
+  TempDir dir;
+  Observation view = sample(0);
+  view.board_status = "ok";
+  view.corners = {{0, 101.25, 202.5, 0.01}, {7, 301.125, 402.0625, 0.02}};
+  Observation empty = sample(1);
+  empty.board_status = "no board: the four bars were not found";
+  {
+    JournalWriter w(dir / "journal");
+    w.append(view);
+    w.append(empty);
+  }
+  const JournalContents c = read_journal(dir / "journal");
+  ASSERT_EQ(c.observations.size(), 2u);
+  ASSERT_EQ(c.observations[0].corners.size(), 2u);
+  EXPECT_EQ(c.observations[0].corners[1].id, 7);
+  EXPECT_EQ(c.observations[0].corners[1].v, 402.0625);
+  EXPECT_EQ(c.observations[1].board_status, empty.board_status);
+  EXPECT_TRUE(c.observations[1].corners.empty());
+  EXPECT_TRUE(read_journal(dir / "journal").observations[0].board_status == "ok");
+
+  Observation bad = sample(2);
+  bad.board_status = "ok";
+  bad.corners = {{3, std::nan(""), 1.0, 0.0}};
+  JournalWriter w(dir / "journal");
+  try {
+    w.append(bad);
+    ADD_FAILURE() << "a NaN corner was journaled";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("corner 3 is not finite"), std::string::npos) << e.what();
+  }
 }
 
 TEST(Journal, ATornLastLineIsIgnoredAndCutBeforeTheNextAppend) {

@@ -71,5 +71,20 @@ TEST(Plan, EveryBadFieldIsNamed) {
   EXPECT_NE(error_of("[1, 2]").find("must be a JSON object"), std::string::npos);
 }
 
+TEST(Plan, ABoardPlanIsViewsOnlyAndRefusesWhatBelongsToLeds) {
+  const Plan plan = parse_plan(R"({"board": "plain:9x6:25", "psi": {"from_deg": -6, "to_deg": 6, "step_deg": 3}})", "board");
+  EXPECT_EQ(plan.board, "plain:9x6:25");
+  EXPECT_EQ(plan.revisit_zero_every, 0);
+  const auto all = positions(plan);
+  EXPECT_EQ(all.size(), 5u * 25u);
+  for (const auto& p : all) EXPECT_EQ(p.kind, PositionKind::grid);
+  EXPECT_EQ(parse_plan(plan_to_json(plan), "roundtrip").board, plan.board);
+  EXPECT_NE(error_of(R"({"board": ""})").find("'board' is empty"), std::string::npos);
+  EXPECT_NE(error_of(R"({"board": 7})").find("'board' must be a board spec"), std::string::npos);
+  EXPECT_NE(error_of(R"({"board": "improved", "revisit_zero_every": 10})").find("'revisit_zero_every'"), std::string::npos);
+  EXPECT_NE(error_of(R"({"board": "improved", "passes": [{"point": "a"}]})").find("belong to LED plans"), std::string::npos);
+  EXPECT_NE(error_of(R"({"board": "improved", "exposures_per_position": 3})").find("one exposure per view"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace goniocal::acquisition

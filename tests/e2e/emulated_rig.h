@@ -19,7 +19,9 @@ struct EmulatedRigProcess {
     std::vector<std::string> argv = {GONIOCAL_RIG_EMULATOR, "--truth-out", truth, "--control", (dir / "control").string()};
     argv.insert(argv.end(), extra.begin(), extra.end());
     process = std::make_unique<ChildProcess>(argv);
-    auto p = process->wait_for_line("pty ", std::chrono::seconds(30));
+    // Another emulated rig on this machine (another test run, a demo) holds the camera's address
+    // until it ends: the emulator waits for it before it starts.
+    auto p = process->wait_for_line("pty ", std::chrono::seconds(900));
     auto c = process->wait_for_line("camera ", std::chrono::seconds(30));
     auto ready = process->wait_for_line("ready", std::chrono::seconds(30));
     if (!p || !c || !ready) ADD_FAILURE() << "the emulated rig did not start";

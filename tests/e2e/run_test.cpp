@@ -15,6 +15,7 @@
 #include "calib/result.h"
 #include "calib/rotary_solver.h"
 #include "calib/simulate.h"
+#include "chessboard/detect.h"
 #include "emulated_rig.h"
 
 namespace goniocal {
@@ -193,6 +194,42 @@ TEST(RunEndToEnd, ZeroRevisitsMeasureTheDriftAndTheCorrectionRemovesIt) {
   std::printf("drift over the run (%.3f, %.3f) px; residual RMS %.4f px corrected, %.4f px uncorrected\n", du, dv,
               rms_corrected, rms_uncorrected);
   EXPECT_GT(rms_uncorrected, 2 * rms_corrected);
+}
+
+// The second method on the same rig: the improved chessboard stands in front of the table, which
+// turns the camera to put the board at many places in the field; each position is a view, and
+// the run ends with Zhang's calibration on goniocal's camera model.
+TEST(RunEndToEnd, ABoardPlanTakesTheViewsItselfAndCalibratesByZhang) {
+  TempDir dir;
+  std::ofstream(dir / "scene.json") << R"({"board": {"spec": "improved", "distance_m": 2.0, "rotation_deg": [20, -15, 10]}})";
+  std::ofstream(dir / "plan.json") << R"({"board": "improved", "psi": {"from_deg": -6, "to_deg": 6, "step_deg": 3},
+      "phi": {"from_deg": -6, "to_deg": 6, "step_deg": 3}})";
+  testing::EmulatedRigProcess rig(dir, {"--scene", (dir / "scene.json").string()});
+  auto r = run_command(with(rig.run_args((dir / "run").string()), {(dir / "plan.json").string()}), 600s);
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+
+  const acquisition::JournalContents journal = acquisition::read_journal(dir / "run" / "journal");
+  ASSERT_EQ(journal.observations.size(), 25u);
+  const calib::CalibrationResult truth = calib::read_result_json(rig.truth);
+  chessboard::BoardSpec board = chessboard::parse_board_spec("improved");
+  size_t views = 0;
+  for (const auto& o : journal.observations) {
+    if (o.board_status != "ok") continue;
+    ++views;
+    EXPECT_EQ(o.corners.size(), static_cast<size_t>(board.corner_count())) << "position " << o.index;
+  }
+  EXPECT_GE(views, 20u) << "the board left the field at too many positions";
+
+  const calib::CalibrationResult ours = calib::read_result_json(dir / "run" / "RESULT.json");
+  for (const char* name : {"ax", "ay", "u0", "v0", "k1"}) {
+    const size_t k = static_cast<size_t>(*model::intrinsic_index(name));
+    ASSERT_TRUE(std::isfinite(ours.std[k]) && ours.std[k] > 0) << name;
+    EXPECT_LT(std::abs(ours.intrinsics[k] - truth.intrinsics[k]), 3 * ours.std[k])
+        << name << ": " << ours.intrinsics[k] << " vs truth " << truth.intrinsics[k] << " sigma " << ours.std[k];
+  }
+  for (const char* file : {"camera.yaml", "camera.cameramodel", "report/report.md", "run_stats.json"}) {
+    EXPECT_TRUE(std::filesystem::exists(dir / "run" / file)) << file;
+  }
 }
 
 TEST(RunEndToEnd, ADryRunPrintsThePlanAndMovesNothing) {
