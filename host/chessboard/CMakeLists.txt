@@ -1,4 +1,5 @@
-# The improved chessboard: pattern, exact renderer, detector and Zhang calibration (issue 7).
+# The improved chessboard: pattern, exact renderer, detector, ChArUco boards (OpenCV aruco) and
+# Zhang calibration (OpenCV's start, Ceres bundle adjustment) (issue 7).
 add_library(goniocal_chessboard STATIC
   pattern.cpp
   render.cpp

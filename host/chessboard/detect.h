@@ -11,6 +11,12 @@
 //                     colours wins; corners are refined, checked and numbered
 //   refine.cpp        sub-pixel refinement: the published Förstner operator, and an edge-model
 //                     fit (blurred X-junction, 7 parameters) with a per-corner uncertainty
+// Plain boards: plain_detect.cpp (the same candidates and refinement, no bars or origin).
+// ChArUco boards: charuco.cpp (OpenCV aruco markers -> interpolateCornersCharuco -> the
+// edge-model fit where its window fits between the markers; with Refinement::forstner the
+// corners keep OpenCV's cornerSubPix positions). Partly hidden ChArUco boards are `ok` with
+// `partial` set and absolute ids.
+// Entry point for callers (CLI, the run loop): detect_board(image, parse_board_spec(text)).
 // Pixel centres are at integer coordinates.
 #pragma once
 
