@@ -1,7 +1,9 @@
 // The Aravis backend against Aravis's own fake GigE Vision camera on loopback, in trigger mode.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 
 #include "camera/camera.h"
@@ -17,7 +19,12 @@ using goniocal::testing::FakeGigECamera;
 
 namespace {
 
-constexpr auto frame_timeout = std::chrono::milliseconds(2000);
+// How long a triggered frame may take to arrive; sanitizer builds (several times slower, the fake
+// camera included) stretch it by GONIOCAL_TEST_TIME_SCALE from their test presets.
+const std::chrono::milliseconds frame_timeout = [] {
+  const char* scale = std::getenv("GONIOCAL_TEST_TIME_SCALE");
+  return std::chrono::milliseconds(2000) * (scale != nullptr ? std::max(1, std::atoi(scale)) : 1);
+}();
 
 CameraConfig software_triggered(PixelFormat format = PixelFormat::mono8) {
   CameraConfig config;
