@@ -40,15 +40,20 @@ bool accepts(F&& parse, ErrorKind allowed = ErrorKind::bad_input, std::string* w
   }
 }
 
-// A file of this process's own in the temporary directory, for readers that take a path.
+// A file of this process's own in the temporary directory, for readers that take a path. The
+// directory goes when the process exits normally (libFuzzer's end of -max_total_time/-runs).
 inline std::filesystem::path scratch_file(const std::string& name) {
-  static const std::filesystem::path dir = [] {
-    std::filesystem::path d = std::filesystem::temp_directory_path() /
-                              ("goniocal-fuzz-" + std::to_string(::getpid()));
-    std::filesystem::create_directories(d);
-    return d;
-  }();
-  return dir / name;
+  struct ScratchDir {
+    std::filesystem::path path = std::filesystem::temp_directory_path() /
+                                 ("goniocal-fuzz-" + std::to_string(::getpid()));
+    ScratchDir() { std::filesystem::create_directories(path); }
+    ~ScratchDir() {
+      std::error_code ec;
+      std::filesystem::remove_all(path, ec);
+    }
+  };
+  static const ScratchDir dir;
+  return dir.path / name;
 }
 
 inline std::filesystem::path write_scratch(const std::string& name, const uint8_t* data, size_t size) {
