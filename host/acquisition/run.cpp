@@ -10,7 +10,9 @@
 #include <ctime>
 #include <fstream>
 #include <iostream>
+#include <deque>
 #include <map>
+#include <mutex>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
@@ -136,9 +138,21 @@ class Session {
     }
   }
 
+  ~Session() { rig_.reset(); }  // stops the reader thread before the state its handler uses
+
   RunSummary run();
 
  private:
+  struct OwedFrame {
+    uint32_t trigger_count;
+    std::chrono::steady_clock::time_point deadline;
+  };
+  void on_triggered(uint32_t trigger_count);
+  std::optional<OwedFrame> oldest_owed();
+  void pop_owed();
+  void attribute_broken_frames();
+  void settle_owed_frames();
+  void fire_trigger();
   RunSummary measure_all();
   void write_stats(const std::string& started, const std::string& ended, const std::string& reason) const;
   void log(const std::string& line) const {
@@ -167,7 +181,7 @@ class Session {
   };
   Shot shoot(uint32_t after_count, const PlannedPosition& position);
   gp_triggered_event await_trigger(uint32_t after_count, const PlannedPosition& position);
-  camera::Frame await_frame(std::chrono::milliseconds timeout = kFrameTimeout);
+  camera::Frame await_frame(uint32_t trigger_count, std::chrono::milliseconds timeout = kFrameTimeout);
   void recover(const std::string& cause, const std::string& what, int attempt);
   void prime_stream();
   void keep_frame(const PlannedPosition& position, const camera::Frame& frame);
@@ -191,6 +205,15 @@ class Session {
   int search_tile_ = 512;
   double exposure_us_;
   uint32_t trigger_count_ = 0;
+  // Frame accounting: every trigger the firmware fires (known by its trigger_count, seen on the
+  // link's reader thread whatever else consumes the event) owes one frame until that frame
+  // arrives, arrives broken, or kFrameTimeout has passed. No trigger is fired while a frame is
+  // owed, so the frame that follows a trigger is that trigger's own, and a late frame of an
+  // earlier trigger is never taken for a later position's.
+  std::mutex fired_mutex_;
+  uint32_t newest_fired_ = 0;       // guarded by fired_mutex_
+  std::deque<OwedFrame> owed_;      // guarded by fired_mutex_
+  uint64_t failed_frames_seen_ = 0; // camera StreamStats::failed_frames already attributed
   std::unique_ptr<JournalWriter> journal_;
   std::map<int, std::pair<double, double>> zero_spot_;  // pass -> first zero spot
   std::optional<Observation> last_measured_;             // from the journal, on resume
@@ -251,11 +274,64 @@ void Session::connect_rig() {
   }
   io::write_file_atomically(path, rig.dump(2) + "\n");
   trigger_count_ = rig_->get_status().trigger_count;
+  {
+    std::lock_guard lock(fired_mutex_);
+    newest_fired_ = std::max(newest_fired_, trigger_count_);
+  }
+  rig_->subscribe([this](const link::Event& e) {
+    if (e.type == GP_MSG_EVENT_TRIGGERED) on_triggered(std::get<gp_triggered_event>(e.data).trigger_count);
+  });
+}
+
+void Session::on_triggered(uint32_t trigger_count) {
+  std::lock_guard lock(fired_mutex_);
+  const auto deadline = std::chrono::steady_clock::now() + kFrameTimeout;
+  for (uint32_t c = newest_fired_ + 1; c <= trigger_count && c != 0; ++c) owed_.push_back({c, deadline});
+  newest_fired_ = std::max(newest_fired_, trigger_count);
+}
+
+std::optional<Session::OwedFrame> Session::oldest_owed() {
+  std::lock_guard lock(fired_mutex_);
+  if (owed_.empty()) return std::nullopt;
+  return owed_.front();
+}
+
+void Session::pop_owed() {
+  std::lock_guard lock(fired_mutex_);
+  if (!owed_.empty()) owed_.pop_front();
+}
+
+// Frames the camera dropped as incomplete account for the oldest triggers.
+void Session::attribute_broken_frames() {
+  const uint64_t failed = camera_->stats().failed_frames;
+  for (; failed_frames_seen_ < failed; ++failed_frames_seen_) pop_owed();
+}
+
+void Session::settle_owed_frames() {
+  for (;;) {
+    attribute_broken_frames();
+    const std::optional<OwedFrame> owed = oldest_owed();
+    if (!owed) break;
+    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(owed->deadline - std::chrono::steady_clock::now());
+    if (left <= 0ms) {
+      pop_owed();  // never came: the camera missed that trigger
+      continue;
+    }
+    if (camera_->next_frame(std::min<std::chrono::milliseconds>(left, 50ms))) pop_owed();
+  }
+  while (camera_->next_frame(0ms)) {
+  }  // owed by nobody: nothing to match it with
+}
+
+void Session::fire_trigger() {
+  settle_owed_frames();
+  rig_->trigger();
 }
 
 void Session::connect_camera() {
   if (camera_) summary_.camera_reopens++;
-  camera_.reset();  // release the old one's control channel before taking it again
+  camera_.reset();
+  failed_frames_seen_ = 0;  // the new camera object counts from zero  // release the old one's control channel before taking it again
   camera_ = camera::open_camera(options_.camera);
   const camera::CameraInfo info = camera_->info();
   if (!info.hardware_trigger) log("camera: " + info.note + "; frames are matched by sequence");
@@ -276,6 +352,11 @@ void Session::configure_roi(const std::optional<Eigen::Vector2d>& centre, int si
     wanted = cv::Rect(x, y, size, size);
   }
   if (wanted == roi_) return;
+  if (roi_.area() > 0) settle_owed_frames();  // a frame owed by the old ROI must not be read with the new one
+  if (roi_.area() > 0 && wanted.size() == roi_.size() && camera_->move_roi(wanted.tl())) {
+    roi_ = wanted;
+    return;
+  }
   camera_->stop();
   camera::CameraConfig config;
   config.pixel_format = camera::PixelFormat::mono8;
@@ -294,12 +375,14 @@ void Session::configure_roi(const std::optional<Eigen::Vector2d>& centre, int si
 // from costing a position its attempt.
 void Session::prime_stream() {
   rig_->clear_events();
-  rig_->trigger();
+  fire_trigger();
   auto event = rig_->wait_event(link::is_type(GP_MSG_EVENT_TRIGGERED), 5000ms);
-  if (event) trigger_count_ = std::max(trigger_count_, std::get<gp_triggered_event>(event->data).trigger_count);
-  (void)camera_->next_frame(kPrimeTimeout);
-  while (camera_->next_frame(0ms)) {
+  if (event) {
+    // The subscriber may not have run yet: the queue is filled first.
+    on_triggered(std::get<gp_triggered_event>(event->data).trigger_count);
+    trigger_count_ = std::max(trigger_count_, std::get<gp_triggered_event>(event->data).trigger_count);
   }
+  if (camera_->next_frame(kPrimeTimeout)) pop_owed();
 }
 
 void Session::home_if_needed() {
@@ -364,14 +447,34 @@ gp_triggered_event Session::await_trigger(uint32_t after_count, const PlannedPos
       stop_for_person("the rig faulted at position " + std::to_string(position.index));
     }
     const auto& t = std::get<gp_triggered_event>(event->data);
+    on_triggered(t.trigger_count);  // the subscriber may not have run yet
     if (t.trigger_count > after_count) return t;  // older ones belong to an abandoned attempt
   }
 }
 
-camera::Frame Session::await_frame(std::chrono::milliseconds timeout) {
-  auto frame = camera_->next_frame(timeout);
-  if (!frame) throw Retry{"no_frame", "the camera delivered no frame for the trigger", true};
-  return std::move(*frame);
+// The frame of trigger `trigger_count`: frames owed by older triggers are taken first (and
+// thrown away); broken frames count as arrived.
+camera::Frame Session::await_frame(uint32_t trigger_count, std::chrono::milliseconds timeout) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  for (;;) {
+    const uint64_t failed_before = failed_frames_seen_;
+    attribute_broken_frames();
+    std::optional<OwedFrame> owed = oldest_owed();
+    if (!owed || owed->trigger_count > trigger_count) {
+      // Ours is gone: it arrived broken (or was written off).
+      if (failed_frames_seen_ > failed_before) throw Retry{"no_frame", "the frame of the trigger arrived incomplete", true};
+      throw Retry{"no_frame", "the camera delivered no frame for the trigger", true};
+    }
+    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
+    if (left <= 0ms) {
+      while ((owed = oldest_owed()) && owed->trigger_count <= trigger_count) pop_owed();  // written off
+      throw Retry{"no_frame", "the camera delivered no frame for the trigger", true};
+    }
+    auto frame = camera_->next_frame(std::min<std::chrono::milliseconds>(left, 100ms));
+    if (!frame) continue;
+    pop_owed();
+    if (owed->trigger_count == trigger_count) return std::move(*frame);
+  }
 }
 
 // Where to look when nothing predicts the spot: camera-side tiles from the centre outwards.
@@ -392,7 +495,7 @@ Session::Shot Session::shoot(uint32_t after_count, const PlannedPosition& positi
   Shot shot;
   shot.trigger = await_trigger(after_count, position);
   trigger_count_ = shot.trigger.trigger_count;
-  shot.frame = await_frame();
+  shot.frame = await_frame(shot.trigger.trigger_count);
   vision::SpotOptions spot_options;
   spot_options.full_scale = shot.frame.full_scale();
   shot.spot = vision::find_spot(shot.frame.image, spot_options);
@@ -415,11 +518,11 @@ Observation Session::measure(const PlannedPosition& position) {
     for (size_t i = 1; !shot.spot.has_centre(); ++i) {
       if (i == tiles.size()) throw Retry{"spot_not_found", "no spot anywhere on the sensor (is the LED on and in view?)"};
       configure_roi(Eigen::Vector2d(tiles[i].x, tiles[i].y), search_tile_);
-      rig_->trigger();
+      fire_trigger();
       shot = shoot(trigger_count_, position);
     }
     configure_roi(Eigen::Vector2d(shot.spot.u, shot.spot.v));
-    rig_->trigger();
+    fire_trigger();
     shot = shoot(trigger_count_, position);
   }
 
@@ -428,7 +531,7 @@ Observation Session::measure(const PlannedPosition& position) {
   camera::Frame first_frame;
   for (int k = 0; k < plan_.exposures_per_position; ++k) {
     if (k > 0) {
-      rig_->trigger();
+      fire_trigger();
       shot = shoot(trigger_count_, position);
     }
     const vision::SpotResult& spot = shot.spot;
@@ -479,8 +582,7 @@ Observation Session::measure(const PlannedPosition& position) {
 
 // The move that ends in a trigger once the encoders say the table has settled.
 void Session::move_to(const PlannedPosition& position) {
-  while (camera_->next_frame(0ms)) {
-  }  // a late frame of an abandoned attempt must not be taken for this one
+  settle_owed_frames();  // a late frame of an abandoned attempt must not be taken for this one
   rig_->clear_events();
   gp_move_request move{};
   move.axis_mask = GP_AXIS_MASK_ALL;
@@ -529,7 +631,7 @@ Observation Session::measure_board_view(const PlannedPosition& position) {
   move_to(position);
   const gp_triggered_event trigger = await_trigger(trigger_count_, position);
   trigger_count_ = trigger.trigger_count;
-  const camera::Frame frame = await_frame(kBoardFrameTimeout);
+  const camera::Frame frame = await_frame(trigger.trigger_count, kBoardFrameTimeout);
   if (plan_.keep_frames) keep_frame(position, frame);
   const chessboard::Detection detection = chessboard::detect_board(frame.image, *board_);
   Observation o = record(position, {trigger}, frame);

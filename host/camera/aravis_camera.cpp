@@ -159,6 +159,15 @@ class AravisCamera final : public Camera {
     check(error, ErrorKind::bad_input, name() + ": ExposureTime " + std::to_string(exposure_us) + " us");
   }
 
+  bool move_roi(cv::Point origin) override {
+    GError* error = nullptr;
+    arv_camera_set_integer(camera_, "OffsetX", origin.x, &error);
+    if (!error) arv_camera_set_integer(camera_, "OffsetY", origin.y, &error);
+    if (!error) return true;
+    g_error_free(error);  // locked while acquiring on this camera: the caller restarts the stream
+    return false;
+  }
+
   StreamStats stats() const override {
     std::lock_guard lock(stats_mutex_);
     StreamStats s = stats_;

@@ -84,6 +84,13 @@ class Camera {
   virtual void software_trigger() = 0;
   // Changes the exposure, also while streaming (exposure control). Throws Error(bad_input).
   virtual void set_exposure(double exposure_us) = 0;
+  // Moves the configured region of interest to `origin` while streaming, keeping its size (and
+  // so the payload): no stream restart. False when this camera cannot; then stop, configure and
+  // start again.
+  virtual bool move_roi(cv::Point origin) {
+    (void)origin;
+    return false;
+  }
   virtual StreamStats stats() const = 0;
 };
 

@@ -18,6 +18,8 @@ struct RunCommandOptions {
   std::string plan_file;
   acquisition::RunOptions run;
   std::string directory;
+  std::string resume_directory;  // --resume DIR (or --resume with --dir DIR)
+  bool resume_given = false;
   std::string truth;
   bool dry_run = false;
   bool no_progress = false;
@@ -51,7 +53,22 @@ void print_against_truth(const calib::CalibrationResult& ours, const calib::Cali
 void run(RunCommandOptions& o) {
   namespace fs = std::filesystem;
   acquisition::Plan plan;
+  if (o.resume_given) {
+    if (!o.resume_directory.empty()) {
+      if (!o.directory.empty() && fs::path(o.directory) != fs::path(o.resume_directory)) {
+        throw Error(ErrorKind::usage, "--resume " + o.resume_directory + " and --dir " + o.directory + " name different runs");
+      }
+      o.directory = o.resume_directory;
+    }
+    if (o.directory.empty()) throw Error(ErrorKind::usage, "--resume needs the run directory: goniocal run --resume DIR");
+    o.run.resume = true;
+  }
   if (o.run.resume) {
+    // The positions are numbered by the plan: a resumed run must enumerate exactly the first's.
+    if (!o.plan_file.empty() || !o.psi.empty() || !o.phi.empty()) {
+      throw Error(ErrorKind::usage, "a resumed run keeps its plan (" + (fs::path(o.directory) / "plan.json").string() +
+                                        "): leave out the plan file, --psi and --phi");
+    }
     plan = acquisition::load_plan((fs::path(o.directory) / "plan.json").string());
   } else if (!o.plan_file.empty()) {
     plan = acquisition::load_plan(o.plan_file);
@@ -83,7 +100,11 @@ void add_run_commands(CLI::App& app, int& exit_code) {
   auto* cmd = app.add_subcommand("run", "Run (or resume) an unattended rotary-table calibration");
   cmd->add_option("plan", o->plan_file, "Plan file (JSON); default: the published 25x25 grid")->check(CLI::ExistingFile);
   cmd->add_option("--dir", o->directory, "Run directory (plan, journal, results)");
-  cmd->add_flag("--resume", o->run.resume, "Continue the run in --dir from its journal");
+  CLI::Option* resume =
+      cmd->add_option("--resume", o->resume_directory,
+                      "Continue the run in DIR (or in --dir) from its journal, with the plan it was started with")
+          ->expected(0, 1)
+          ->type_name("[DIR]");
   cmd->add_option("--port", o->run.port, "Rig controller: serial device, pty path or tcp://HOST:PORT");
   cmd->add_option("--camera", o->run.camera, "Camera: aravis:ID, v4l2:/dev/videoN or replay:DIR");
   cmd->add_option("--trigger-line", o->run.trigger_line, "Camera input wired to the rig's trigger output")->check(CLI::Range(0, 7));
@@ -96,7 +117,8 @@ void add_run_commands(CLI::App& app, int& exit_code) {
       ->check(CLI::ExistingFile);
   cmd->add_flag("--dry-run", o->dry_run, "Print the plan and its duration estimate, move nothing");
   cmd->add_flag("--no-progress", o->no_progress, "No progress bar");
-  cmd->callback([o, &exit_code] {
+  cmd->callback([o, resume, &exit_code] {
+    o->resume_given = resume->count() > 0;
     run(*o);
     exit_code = 0;
   });

@@ -240,7 +240,8 @@ std::string EmulatedRig::command(const std::string& line) {
   }
   if (verb == "camera-status") {
     return "ok triggers " + std::to_string(camera_->triggers()) + " rendered " +
-           std::to_string(camera_->frames_rendered()) + " dropped " + std::to_string(camera_->frames_dropped());
+           std::to_string(camera_->frames_rendered()) + " dropped " + std::to_string(camera_->frames_dropped()) +
+           " ignored " + std::to_string(camera_->triggers_ignored());
   }
   return emulator_->command(line);
 }

@@ -138,6 +138,7 @@ VirtualCamera::VirtualCamera(const VirtualCameraOptions& options) : options_(opt
   }
   // The default 25 Hz limit would add up to 40 ms between a trigger and its frame.
   arv_fake_camera_set_trigger_frequency(fake(), 2000.0);
+  render_thread_ = std::thread([this] { render_ahead(); });
   arv_fake_camera_set_fill_pattern(
       fake(),
       [](ArvBuffer* buffer, void* self, guint32 exposure_us, guint32 gain, ArvPixelFormat format) {
@@ -147,6 +148,12 @@ VirtualCamera::VirtualCamera(const VirtualCameraOptions& options) : options_(opt
 }
 
 VirtualCamera::~VirtualCamera() {
+  {
+    std::lock_guard lock(mutex_);
+    stopping_ = true;
+  }
+  render_wake_.notify_all();
+  if (render_thread_.joinable()) render_thread_.join();
   vanish();
   std::error_code ignored;
   std::filesystem::remove(genicam_path_, ignored);
@@ -158,21 +165,70 @@ ArvFakeCamera* VirtualCamera::fake() const { return arv_gv_fake_camera_get_fake_
 std::string VirtualCamera::device_id() const { return "Aravis-Fake-" + options_.serial; }
 
 void VirtualCamera::trigger(std::optional<SpotInView> spot, uint64_t scene_key) {
-  queue({spot, std::nullopt, scene_key});
+  queue({spot, std::nullopt, scene_key, {}});
 }
 
-void VirtualCamera::trigger(const BoardInView& board, uint64_t scene_key) { queue({std::nullopt, board, scene_key}); }
+void VirtualCamera::trigger(const BoardInView& board, uint64_t scene_key) { queue({std::nullopt, board, scene_key, {}}); }
 
 void VirtualCamera::queue(PendingFrame frame) {
-  std::lock_guard lock(mutex_);
+  std::unique_lock lock(mutex_);
   if (!camera_) return;
   ++triggers_;
+  // As a real camera: a trigger while not acquiring, or while the previous one is still being
+  // exposed and read out, makes no frame. Each frame then belongs to exactly one queued scene;
+  // a scene queued for a trigger the camera never served would shift every later frame by one.
+  guint32 acquiring = 0, busy = 0;
+  arv_fake_camera_read_register(fake(), ARV_FAKE_CAMERA_REGISTER_ACQUISITION, &acquiring);
+  arv_fake_camera_read_register(fake(), ARV_FAKE_CAMERA_REGISTER_TRIGGER_SOFTWARE, &busy);
+  if (!acquiring) {
+    pending_.clear();
+    render_jobs_.clear();
+    arv_fake_camera_write_register(fake(), ARV_FAKE_CAMERA_REGISTER_TRIGGER_SOFTWARE, 0);
+    ++ignored_;
+    return;
+  }
+  if (busy || !render_jobs_.empty()) {
+    ++ignored_;
+    return;
+  }
   if (options_.drop_ratio > 0 && std::uniform_real_distribution<double>(0, 1)(rng_) < options_.drop_ratio) {
     ++dropped_;  // the trigger pulse was missed: no exposure, no frame
     return;
   }
+  if (frame.board) {
+    render_jobs_.push_back(std::move(frame));
+    render_wake_.notify_one();
+    return;
+  }
   pending_.push_back(std::move(frame));
   arv_fake_camera_write_register(fake(), ARV_FAKE_CAMERA_REGISTER_TRIGGER_SOFTWARE, 1);
+}
+
+void VirtualCamera::render_ahead() {
+  std::unique_lock lock(mutex_);
+  for (;;) {
+    render_wake_.wait(lock, [&] { return stopping_ || !render_jobs_.empty(); });
+    if (stopping_) return;
+    PendingFrame job = std::move(render_jobs_.front());
+    render_jobs_.pop_front();
+    if (!camera_) continue;
+    guint32 x0 = 0, y0 = 0, width = 0, height = 0, format = 0;
+    arv_fake_camera_read_register(fake(), ARV_FAKE_CAMERA_REGISTER_X_OFFSET, &x0);
+    arv_fake_camera_read_register(fake(), ARV_FAKE_CAMERA_REGISTER_Y_OFFSET, &y0);
+    arv_fake_camera_read_register(fake(), ARV_FAKE_CAMERA_REGISTER_WIDTH, &width);
+    arv_fake_camera_read_register(fake(), ARV_FAKE_CAMERA_REGISTER_HEIGHT, &height);
+    arv_fake_camera_read_register(fake(), ARV_FAKE_CAMERA_REGISTER_PIXEL_FORMAT, &format);
+    const bool sixteen = format == ARV_PIXEL_FORMAT_MONO_16;
+    const cv::Rect roi(static_cast<int>(x0), static_cast<int>(y0), static_cast<int>(width), static_cast<int>(height));
+    const VirtualCameraOptions options = options_;
+    lock.unlock();
+    job.image = with_sensor_noise(render_board(*job.board, roi) * (sixteen ? 256.0 : 1.0), roi.tl(), options, sixteen,
+                                  options.seed * 0x9E3779B97F4A7C15ull ^ job.scene_key);
+    lock.lock();
+    if (!camera_) continue;
+    pending_.push_back(std::move(job));
+    arv_fake_camera_write_register(fake(), ARV_FAKE_CAMERA_REGISTER_TRIGGER_SOFTWARE, 1);
+  }
 }
 
 void VirtualCamera::set_drop_ratio(double ratio) {
@@ -192,6 +248,10 @@ uint64_t VirtualCamera::triggers() const {
 uint64_t VirtualCamera::frames_rendered() const {
   std::lock_guard lock(mutex_);
   return rendered_;
+}
+uint64_t VirtualCamera::triggers_ignored() const {
+  std::lock_guard lock(mutex_);
+  return ignored_;
 }
 uint64_t VirtualCamera::frames_dropped() const {
   std::lock_guard lock(mutex_);
@@ -217,26 +277,29 @@ void VirtualCamera::fill(ArvBuffer* buffer, void* user, uint32_t exposure_us, ui
   const bool sixteen = pixel_format == ARV_PIXEL_FORMAT_MONO_16;
   const cv::Rect roi(static_cast<int>(x0), static_cast<int>(y0), width, height);
   const double scale = sixteen ? 256.0 : 1.0;
-  cv::Mat expected;  // noise-free, in output grey levels
-  if (pending.board) {
-    expected = render_board(*pending.board, roi) * scale;
-  } else {
-    vision::SpotScene scene;
-    scene.width = width;
-    scene.height = height;
-    scene.background = self->options_.background_dn * scale;
-    if (spot) {
-      vision::RenderedSpot s;
-      s.u = spot->u - x0;
-      s.v = spot->v - y0;
-      s.size = self->options_.spot_sigma_px;
-      s.flux = self->options_.flux_dn_per_us * exposure_us * scale;
-      scene.spots.push_back(s);
+  cv::Mat image = pending.image;
+  if (image.empty() || image.cols != width || image.rows != height || (image.depth() == CV_16U) != sixteen) {
+    cv::Mat expected;  // noise-free, in output grey levels
+    if (pending.board) {
+      expected = render_board(*pending.board, roi) * scale;
+    } else {
+      vision::SpotScene scene;
+      scene.width = width;
+      scene.height = height;
+      scene.background = self->options_.background_dn * scale;
+      if (spot) {
+        vision::RenderedSpot s;
+        s.u = spot->u - x0;
+        s.v = spot->v - y0;
+        s.size = self->options_.spot_sigma_px;
+        s.flux = self->options_.flux_dn_per_us * exposure_us * scale;
+        scene.spots.push_back(s);
+      }
+      expected = vision::render_expected(scene);
     }
-    expected = vision::render_expected(scene);
+    image = with_sensor_noise(expected, roi.tl(), self->options_, sixteen,
+                              self->options_.seed * 0x9E3779B97F4A7C15ull ^ pending.scene_key);
   }
-  const cv::Mat image =
-      with_sensor_noise(expected, roi.tl(), self->options_, sixteen, self->options_.seed * 0x9E3779B97F4A7C15ull ^ pending.scene_key);
   // The buffer reports no size while being filled; the fake camera sized it for this payload.
   auto* data = static_cast<uint8_t*>(const_cast<void*>(arv_buffer_get_data(buffer, nullptr)));
   const size_t row = static_cast<size_t>(width) * (sixteen ? 2 : 1);

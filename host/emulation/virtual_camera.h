@@ -11,8 +11,10 @@
 // offered by this camera, as by many measuring cameras wired to a rig.
 #pragma once
 
+#include <condition_variable>
 #include <cstdint>
 #include <deque>
+#include <thread>
 #include <functional>
 #include <memory>
 #include <mutex>
@@ -80,6 +82,7 @@ class VirtualCamera {
   uint64_t triggers() const;
   uint64_t frames_rendered() const;
   uint64_t frames_dropped() const;
+  uint64_t triggers_ignored() const;  // not acquiring, or busy with the previous trigger
 
  private:
   static void fill(ArvBuffer* buffer, void* self, uint32_t exposure_us, uint32_t gain, int pixel_format);
@@ -94,11 +97,21 @@ class VirtualCamera {
     std::optional<SpotInView> spot;
     std::optional<BoardInView> board;
     uint64_t scene_key = 0;
+    cv::Mat image;  // rendered ahead (board frames), or empty: rendered in fill()
   };
   void queue(PendingFrame frame);
+  // A whole-sensor board frame takes a while to render; the fake camera's one thread also answers
+  // GVCP, so rendering in fill() would stall the control channel (the host sees the camera
+  // vanish). Board frames are rendered here, and released when ready.
+  void render_ahead();
+  std::thread render_thread_;
+  std::condition_variable render_wake_;
+  std::deque<PendingFrame> render_jobs_;  // guarded by mutex_
+  bool stopping_ = false;                 // guarded by mutex_
   std::deque<PendingFrame> pending_;
   std::mt19937_64 rng_;
   uint64_t triggers_ = 0, rendered_ = 0, dropped_ = 0;
+  uint64_t ignored_ = 0;  // triggers while not acquiring or still busy with the previous one
 };
 
 }  // namespace goniocal::emulation

@@ -31,13 +31,16 @@ size_t journal_lines(const std::filesystem::path& p) {
 TEST(ResumeAfterKill, EveryPositionExactlyOnceAndTheSameCalibration) {
   TempDir dir;
   testing::EmulatedRigProcess rig(dir);
-  auto args = rig.run_args((dir / "interrupted").string());
+  const std::string run_dir = (dir / "interrupted").string();
+  auto args = rig.run_args(run_dir);
   args.insert(args.end(), kGrid.begin(), kGrid.end());
+  // A resumed run takes its plan from the run directory, as the stop message says.
+  auto resume_args = rig.run_args(run_dir);
+  resume_args.push_back("--resume");
   std::mt19937 rng(2026);
   int kills = 0;
   for (size_t kill_after : {5u, 30u, 55u}) {
-    std::vector<std::string> argv = args;
-    if (kills > 0) argv.push_back("--resume");
+    const std::vector<std::string>& argv = kills > 0 ? resume_args : args;
     ChildProcess host(argv);
     const auto deadline = std::chrono::steady_clock::now() + 300s;
     while (journal_lines(dir / "interrupted" / "journal") < kill_after && std::chrono::steady_clock::now() < deadline &&
@@ -50,8 +53,7 @@ TEST(ResumeAfterKill, EveryPositionExactlyOnceAndTheSameCalibration) {
     host.kill(SIGKILL);
     ++kills;
   }
-  args.push_back("--resume");
-  auto finished = run_command(args, 600s);
+  auto finished = run_command(resume_args, 600s);
   ASSERT_EQ(finished.exit_code, 0) << finished.out << finished.err;
 
   const acquisition::JournalContents journal = acquisition::read_journal(dir / "interrupted" / "journal");
