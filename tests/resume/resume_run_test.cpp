@@ -12,6 +12,7 @@
 #include "acquisition/journal.h"
 #include "calib/result.h"
 #include "emulated_rig.h"
+#include "run_check.h"
 
 namespace goniocal {
 namespace {
@@ -70,6 +71,11 @@ TEST(ResumeAfterKill, EveryPositionExactlyOnceAndTheSameCalibration) {
   uninterrupted_args.insert(uninterrupted_args.end(), kGrid.begin(), kGrid.end());
   auto straight = run_command(uninterrupted_args, 600s);
   ASSERT_EQ(straight.exit_code, 0) << straight.out << straight.err;
+  for (const char* run : {"interrupted", "uninterrupted"}) {
+    const fault::RunCheck check = fault::check_run(dir / run, rig.truth);
+    EXPECT_TRUE(check.ok()) << run << ": " << fault::to_json(check);
+    EXPECT_LT(check.worst_px, 0.3) << run;
+  }
   const auto a = calib::read_result_json(dir / "interrupted" / "RESULT.json");
   const auto b = calib::read_result_json(dir / "uninterrupted" / "RESULT.json");
   EXPECT_EQ(a.n_observations, b.n_observations);
@@ -77,8 +83,10 @@ TEST(ResumeAfterKill, EveryPositionExactlyOnceAndTheSameCalibration) {
     const auto k = static_cast<size_t>(i);
     if (!std::isfinite(a.std[k])) continue;
     // The emulator seeds each frame's noise by the scene, so the runs see the same noise: what
-    // differs is only the sub-arcsecond settling of the redone positions.
-    EXPECT_LT(std::abs(a.intrinsics[k] - b.intrinsics[k]), 0.2 * a.std[k]) << model::kIntrinsicNames[k];
+    // differs is the redone positions' sub-arcsecond settling and the exposure the resumed
+    // session's exposure control had reached (measured: up to 0.25 sigma). A spot paired with
+    // the wrong angles would move them by many sigma, and check_run below sees it directly.
+    EXPECT_LT(std::abs(a.intrinsics[k] - b.intrinsics[k]), 0.5 * a.std[k]) << model::kIntrinsicNames[k];
   }
 }
 
