@@ -793,6 +793,12 @@ RunSummary Session::measure_all() {
         predictor_.observed(position.psi_deg, position.phi_deg, o.u, o.v);
         break;
       } catch (const Retry& r) {
+        if (attempt >= options_.max_attempts && r.cause == "settle_timeout") {
+          // A table that never settles where it is sent (an axis stalled or blocked while holding,
+          // where the firmware sees no stall because nothing is commanded to move) needs a person.
+          stop_for_person("the table did not settle at position " + std::to_string(position.index) + " in " +
+                          std::to_string(attempt) + " attempts (a stalled or blocked axis?)");
+        }
         if (attempt >= options_.max_attempts) {
           journal_->append(JournalNote{"gave-up", "position " + std::to_string(position.index) + ": " + r.why, now_ns()});
           throw Error(ErrorKind::device, "position " + std::to_string(position.index) + " failed " +
