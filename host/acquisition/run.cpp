@@ -851,6 +851,18 @@ RunSummary Session::measure_all() {
 
 namespace {
 
+// What every run leaves for the person and for other tools: RESULT.json, the OpenCV and mrcal
+// exports and the report.
+std::filesystem::path write_run_result(const std::filesystem::path& directory, const calib::CalibrationResult& result) {
+  const auto path = directory / "RESULT.json";
+  calib::write_result_json(path, result);
+  const calib::OpenCvFit fit = calib::fit_opencv_model(result);
+  calib::export_opencv_yaml(result, fit, directory / "camera.yaml");
+  calib::export_mrcal_cameramodel(result, fit, directory / "camera.cameramodel");
+  report::write_report(result, directory / "report");
+  return path;
+}
+
 // A board plan's end: Zhang's calibration on the journaled corners of every view that saw the
 // board, written like any other result.
 std::filesystem::path solve_board_views(const std::filesystem::path& directory, const Plan& plan,
@@ -887,13 +899,7 @@ std::filesystem::path solve_board_views(const std::filesystem::path& directory, 
   for (const chessboard::ViewFit& v : zhang.views) {
     if (v.outlier) log(fmt("board: %s is an outlier view (RMS %.3f px), left out", v.name.c_str(), v.rms_px));
   }
-  const auto path = directory / "RESULT.json";
-  calib::write_result_json(path, result);
-  const calib::OpenCvFit fit = calib::fit_opencv_model(result);
-  calib::export_opencv_yaml(result, fit, directory / "camera.yaml");
-  calib::export_mrcal_cameramodel(result, fit, directory / "camera.cameramodel");
-  report::write_report(result, directory / "report");
-  return path;
+  return write_run_result(directory, result);
 }
 
 }  // namespace
@@ -978,13 +984,7 @@ std::filesystem::path solve_run_directory(const std::filesystem::path& directory
     }
     result = calib::solve_rotary(set, camera, full);
   }
-  const auto path = directory / "RESULT.json";
-  calib::write_result_json(path, result);
-  const calib::OpenCvFit fit = calib::fit_opencv_model(result);
-  calib::export_opencv_yaml(result, fit, directory / "camera.yaml");
-  calib::export_mrcal_cameramodel(result, fit, directory / "camera.cameramodel");
-  report::write_report(result, directory / "report");
-  return path;
+  return write_run_result(directory, result);
 }
 
 std::string describe_plan(const Plan& plan) {
