@@ -278,6 +278,7 @@ int main(int argc, char** argv) {
       cv::imwrite(png.string(), f.plain_square);
       if (!keep.empty()) {
         cv::imwrite((tmp / ("improved_" + std::to_string(ci) + "_" + std::to_string(k) + ".png")).string(), f.improved);
+        cv::imwrite((tmp / ("plain_" + std::to_string(ci) + "_" + std::to_string(k) + ".png")).string(), f.plain);
       }
       std::string cmd = mrgingham + " --gridn 5 --jobs 1 " + png.string() + " 2>/dev/null";
       auto t0 = std::chrono::steady_clock::now();
