@@ -1,7 +1,9 @@
 // ChArUco boards through OpenCV's aruco module (contrib 4.6): the layout and its marker bits (for
 // the printable pattern and the renderer), and detection: markers, then the chessboard corners
-// they number (cv::aruco::interpolateCornersCharuco), then goniocal's edge-model refinement where
-// the window fits between the markers.
+// they number (cv::aruco::interpolateCornersCharuco, which places them with cornerSubPix), then
+// goniocal's own sub-pixel refinement (edge model or Förstner, refine.cpp) in a window that fits
+// between the markers; a corner whose window is too small or whose fit fails keeps OpenCV's
+// position, and the detection says how many were refined.
 #include <algorithm>
 #include <cctype>
 #include <cmath>
@@ -130,27 +132,6 @@ std::vector<Polygon> ink_polygons(const CharucoInk& ink) {
   return out;
 }
 
-std::string mm(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.4f", v);
-  std::string s = buf;
-  while (!s.empty() && s.back() == '0') s.pop_back();
-  if (!s.empty() && s.back() == '.') s.pop_back();
-  return s;
-}
-
-// Page size (turned to fit) and the page position of board point (0, 0).
-struct CharucoPage {
-  double width_mm = 0, height_mm = 0;
-  cv::Point2d origin_mm;
-};
-CharucoPage charuco_page(const CharucoBoard& board, PageSize page) {
-  board.validate();
-  const double bw = board.cols * board.square_mm, bh = board.rows * board.square_mm;
-  const PageSize p = turn_page_to_fit(bw, bh, page, "the ChArUco board");
-  return {p.width_mm, p.height_mm, {(p.width_mm - bw) / 2, (p.height_mm - bh) / 2}};
-}
-
 }  // namespace
 
 void CharucoBoard::validate() const {
@@ -210,29 +191,22 @@ PrintedShape printed_shape(const CharucoBoard& board) {
   return shape;
 }
 
-std::string charuco_svg(const CharucoBoard& board, PageSize page) {
-  const CharucoPage paged = charuco_page(board, page);
-  const std::shared_ptr<CharucoInk> ink = make_ink(board);
-  std::ostringstream svg;
-  svg << "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
-      << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << mm(paged.width_mm) << "mm\" height=\""
-      << mm(paged.height_mm) << "mm\" viewBox=\"0 0 " << mm(paged.width_mm) << ' ' << mm(paged.height_mm) << "\">\n"
-      << "<!-- goniocal ChArUco board: " << board.cols << "x" << board.rows << " squares of " << mm(board.square_mm)
-      << " mm, markers " << mm(board.marker_mm) << " mm, " << board.dictionary << "; print at 100% scale -->\n"
-      << "<rect x=\"0\" y=\"0\" width=\"" << mm(paged.width_mm) << "\" height=\"" << mm(paged.height_mm)
-      << "\" fill=\"#fff\"/>\n<g fill=\"#000\" shape-rendering=\"crispEdges\">\n";
-  for (const Polygon& poly : ink_polygons(*ink)) {
-    const cv::Point2d a = paged.origin_mm + poly.vertices[0] * board.square_mm;
-    const cv::Point2d c = paged.origin_mm + poly.vertices[2] * board.square_mm;
-    svg << "<rect x=\"" << mm(a.x) << "\" y=\"" << mm(a.y) << "\" width=\"" << mm(c.x - a.x) << "\" height=\""
-        << mm(c.y - a.y) << "\"/>\n";
-  }
-  svg << "</g>\n</svg>\n";
-  return svg.str();
+PageDrawing charuco_drawing(const CharucoBoard& board, PageSize page) {
+  board.validate();
+  const double bw = board.cols * board.square_mm, bh = board.rows * board.square_mm;
+  const PageSize p = turn_page_to_fit(bw, bh, page, "the ChArUco board");
+  char what[160];
+  std::snprintf(what, sizeof what, "ChArUco board: %dx%d squares of %g mm, markers %g mm, %s", board.cols, board.rows,
+                board.square_mm, board.marker_mm, board.dictionary.c_str());
+  return {p.width_mm, p.height_mm, {(p.width_mm - bw) / 2, (p.height_mm - bh) / 2}, board.square_mm,
+          ink_polygons(*make_ink(board)), what};
 }
 
+std::string charuco_svg(const CharucoBoard& board, PageSize page) { return drawing_svg(charuco_drawing(board, page)); }
+std::string charuco_pdf(const CharucoBoard& board, PageSize page) { return drawing_pdf(charuco_drawing(board, page)); }
+
 std::string charuco_json(const CharucoBoard& board, PageSize page) {
-  const CharucoPage paged = charuco_page(board, page);
+  const PageDrawing paged = charuco_drawing(board, page);
   const cv::Ptr<cv::aruco::CharucoBoard> cvb = opencv_board(board);
   nlohmann::ordered_json j;
   j["format"] = "goniocal-chessboard-pattern";
@@ -307,19 +281,26 @@ Detection detect_charuco(const cv::Mat& grey, const cv::Mat& grey8, const Charuc
   const cv::Mat hm = cv::findHomography(board_pts, corners, 0);
   const cv::Matx33d h = hm.empty() ? cv::Matx33d::eye() : cv::Matx33d(hm);
   const double margin = (1.0 - board.marker_mm / board.square_mm) / 2;  // board units
+  const bool edge = options.refinement == Refinement::edge_model;
+  det.refinement = edge ? "edge-model" : "forstner";
+  det.refined_corners = 0;
   for (std::size_t k = 0; k < ids.size(); ++k) {
     DetectedCorner c;
     c.id = ids[k];
     c.position = corners[k];
-    if (!hm.empty() && options.refinement == Refinement::edge_model) {
+    if (!hm.empty()) {
       const cv::Point2d b = board.corner(ids[k]);
       const cv::Point2d p = apply_homography(h, b);
       const cv::Point2d d1 = apply_homography(h, b + cv::Point2d(margin, 0)) - p;
       const cv::Point2d d2 = apply_homography(h, b + cv::Point2d(0, margin)) - p;
       const double radius = 0.9 * std::min(cv::norm(d1), cv::norm(d2));
       if (radius >= 3.0) {
-        const RefinedCorner r = refine_edge_model(grey, c.position, d1, d2, radius);
-        if (r.ok && cv::norm(r.position - c.position) < 1.5) c.position = r.position, c.sigma = r.sigma;
+        const RefinedCorner r = edge ? refine_edge_model(grey, c.position, d1, d2, radius)
+                                     : refine_forstner(grey, c.position, radius);
+        if (r.ok && cv::norm(r.position - c.position) < 1.5) {
+          c.position = r.position, c.sigma = r.sigma;
+          ++det.refined_corners;
+        }
       }
     }
     det.corners.push_back(c);

@@ -12,10 +12,9 @@
 //   refine.cpp        sub-pixel refinement: the published Förstner operator, and an edge-model
 //                     fit (blurred X-junction, 7 parameters) with a per-corner uncertainty
 // Plain boards: plain_detect.cpp (the same candidates and refinement, no bars or origin).
-// ChArUco boards: charuco.cpp (OpenCV aruco markers -> interpolateCornersCharuco -> the
-// edge-model fit where its window fits between the markers; with Refinement::forstner the
-// corners keep OpenCV's cornerSubPix positions). Partly hidden ChArUco boards are `ok` with
-// `partial` set and absolute ids.
+// ChArUco boards: charuco.cpp (OpenCV aruco markers -> interpolateCornersCharuco -> the chosen
+// refinement, edge model or Förstner, where its window fits between the markers). Partly hidden
+// ChArUco boards are `ok` with `partial` set and absolute ids.
 // Entry point for callers (CLI, the run loop): detect_board(image, parse_board_spec(text)).
 // Pixel centres are at integer coordinates.
 #pragma once
@@ -85,6 +84,10 @@ struct Detection {
   // boards): the ids are one of several equally valid orders.
   bool order_ambiguous = false;
   std::string note;
+  // ChArUco: the sub-pixel method applied to OpenCV's corners ("edge-model", "forstner") and on
+  // how many of them it succeeded (the others keep OpenCV's cornerSubPix positions).
+  std::string refinement;
+  int refined_corners = 0;
   int candidates = 0;  // corner candidates that survived the filters (diagnostics)
 };
 

@@ -183,20 +183,19 @@ PagedBoard place_on_page(const ImprovedBoard& board, PageSize page) {
   return paged;
 }
 
-std::string pattern_svg(const PagedBoard& paged) {
+std::string drawing_svg(const PageDrawing& drawing) {
   std::ostringstream svg;
   svg << "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
-      << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << mm(paged.page_width_mm)
-      << "mm\" height=\"" << mm(paged.page_height_mm) << "mm\" viewBox=\"0 0 "
-      << mm(paged.page_width_mm) << ' ' << mm(paged.page_height_mm) << "\">\n"
-      << "<!-- goniocal improved chessboard: " << paged.board.cols << "x" << paged.board.rows
-      << " squares of " << mm(paged.board.square_mm) << " mm; print at 100% scale -->\n"
-      << "<rect x=\"0\" y=\"0\" width=\"" << mm(paged.page_width_mm) << "\" height=\""
-      << mm(paged.page_height_mm) << "\" fill=\"#fff\"/>\n<g fill=\"#000\" shape-rendering=\"crispEdges\">\n";
-  for (const Polygon& poly : paged.board.black_polygons()) {
+      << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << mm(drawing.width_mm)
+      << "mm\" height=\"" << mm(drawing.height_mm) << "mm\" viewBox=\"0 0 "
+      << mm(drawing.width_mm) << ' ' << mm(drawing.height_mm) << "\">\n"
+      << "<!-- goniocal " << drawing.description << "; print at 100% scale -->\n"
+      << "<rect x=\"0\" y=\"0\" width=\"" << mm(drawing.width_mm) << "\" height=\""
+      << mm(drawing.height_mm) << "\" fill=\"#fff\"/>\n<g fill=\"#000\" shape-rendering=\"crispEdges\">\n";
+  for (const Polygon& poly : drawing.ink) {
     svg << "<polygon points=\"";
     for (std::size_t i = 0; i < poly.vertices.size(); ++i) {
-      cv::Point2d p = paged.to_page_mm(poly.vertices[i]);
+      cv::Point2d p = drawing.to_page_mm(poly.vertices[i]);
       svg << (i ? " " : "") << mm(p.x) << ',' << mm(p.y);
     }
     svg << "\"/>\n";
@@ -204,6 +203,15 @@ std::string pattern_svg(const PagedBoard& paged) {
   svg << "</g>\n</svg>\n";
   return svg.str();
 }
+
+PageDrawing page_drawing(const PagedBoard& paged) {
+  const ImprovedBoard& b = paged.board;
+  return {paged.page_width_mm, paged.page_height_mm, paged.board_origin_mm, b.square_mm, b.black_polygons(),
+          "improved chessboard: " + std::to_string(b.cols) + "x" + std::to_string(b.rows) + " squares of " +
+              mm(b.square_mm) + " mm"};
+}
+
+std::string pattern_svg(const PagedBoard& paged) { return drawing_svg(page_drawing(paged)); }
 
 std::string pattern_json(const PagedBoard& paged) {
   const ImprovedBoard& b = paged.board;
@@ -246,14 +254,14 @@ std::string pattern_json(const PagedBoard& paged) {
 
 // A one-page PDF 1.4 with the polygons filled in black: simple enough to write directly,
 // which avoids a converter dependency. Coordinates in points, y up.
-std::string pattern_pdf(const PagedBoard& paged) {
+std::string drawing_pdf(const PageDrawing& drawing) {
   constexpr double kPointsPerMm = 72.0 / 25.4;
   std::ostringstream content;
   content << "0 g\n";
-  for (const Polygon& poly : paged.board.black_polygons()) {
+  for (const Polygon& poly : drawing.ink) {
     for (std::size_t i = 0; i < poly.vertices.size(); ++i) {
-      cv::Point2d p = paged.to_page_mm(poly.vertices[i]);
-      content << mm(p.x * kPointsPerMm) << ' ' << mm((paged.page_height_mm - p.y) * kPointsPerMm)
+      cv::Point2d p = drawing.to_page_mm(poly.vertices[i]);
+      content << mm(p.x * kPointsPerMm) << ' ' << mm((drawing.height_mm - p.y) * kPointsPerMm)
               << (i ? " l\n" : " m\n");
     }
     content << "h f\n";
@@ -262,8 +270,8 @@ std::string pattern_pdf(const PagedBoard& paged) {
   std::vector<std::string> objects = {
       "<< /Type /Catalog /Pages 2 0 R >>",
       "<< /Type /Pages /Kids [3 0 R] /Count 1 >>",
-      "<< /Type /Page /Parent 2 0 R /MediaBox [0 0 " + mm(paged.page_width_mm * kPointsPerMm) +
-          " " + mm(paged.page_height_mm * kPointsPerMm) + "] /Contents 4 0 R /Resources << >> >>",
+      "<< /Type /Page /Parent 2 0 R /MediaBox [0 0 " + mm(drawing.width_mm * kPointsPerMm) +
+          " " + mm(drawing.height_mm * kPointsPerMm) + "] /Contents 4 0 R /Resources << >> >>",
       "<< /Length " + std::to_string(stream.size()) + " >>\nstream\n" + stream + "endstream",
   };
   std::string pdf = "%PDF-1.4\n";
@@ -283,5 +291,7 @@ std::string pattern_pdf(const PagedBoard& paged) {
          std::to_string(xref) + "\n%%EOF\n";
   return pdf;
 }
+
+std::string pattern_pdf(const PagedBoard& paged) { return drawing_pdf(page_drawing(paged)); }
 
 }  // namespace goniocal::chessboard

@@ -153,14 +153,31 @@ PageSize turn_page_to_fit(double width_mm, double height_mm, PageSize page, cons
 // Throws Error(bad_input) when the board does not fit, with both sizes in the message.
 PagedBoard place_on_page(const ImprovedBoard& board, PageSize page);
 
+// A page of black polygons: what the SVG and PDF writers draw, for every kind of board.
+struct PageDrawing {
+  double width_mm = 0, height_mm = 0;
+  cv::Point2d origin_mm;     // page position of board point (0, 0)
+  double mm_per_unit = 1.0;  // one board unit (a square) on paper
+  std::vector<Polygon> ink;  // board units
+  std::string description;   // for the SVG's comment, e.g. "improved chessboard: 6x5 squares of 40 mm"
+
+  cv::Point2d to_page_mm(cv::Point2d board_units) const { return origin_mm + board_units * mm_per_unit; }
+};
+// SVG with viewBox and size in millimetres; one-page PDF 1.4 of the same size (points, y up).
+std::string drawing_svg(const PageDrawing& drawing);
+std::string drawing_pdf(const PageDrawing& drawing);
+
+PageDrawing page_drawing(const PagedBoard& paged);
 std::string pattern_svg(const PagedBoard& paged);
 std::string pattern_json(const PagedBoard& paged);
 std::string pattern_pdf(const PagedBoard& paged);
 
-// A ChArUco board centred on a page: SVG in millimetres, and JSON with corners [{id, x_mm, y_mm}]
-// in OpenCV's ids, markers [{id, corners_mm}], squares, sizes and dictionary. Throws
-// Error(bad_input) when it does not fit the page.
+// A ChArUco board centred on a page: SVG in millimetres, the same drawing as a PDF, and JSON with
+// corners [{id, x_mm, y_mm}] in OpenCV's ids, markers [{id, corners_mm}], squares, sizes and
+// dictionary. Throws Error(bad_input) when it does not fit the page.
+PageDrawing charuco_drawing(const CharucoBoard& board, PageSize page);
 std::string charuco_svg(const CharucoBoard& board, PageSize page);
+std::string charuco_pdf(const CharucoBoard& board, PageSize page);
 std::string charuco_json(const CharucoBoard& board, PageSize page);
 
 }  // namespace goniocal::chessboard

@@ -32,8 +32,8 @@ void add_pattern_command(CLI::App& app, int& exit_code) {
   auto opts = std::make_shared<Options>();
   auto* cmd = app.add_subcommand(
       "pattern",
-      "Write the printable improved chessboard: an SVG in millimetres, board.json beside it "
-      "(corner ids and positions, origin mark, bars) and optionally a PDF");
+      "Write the printable improved chessboard (or a ChArUco board with --charuco): an SVG in millimetres, "
+      "board.json beside it (corner ids and positions, origin mark, bars or markers) and optionally a PDF");
   cmd->add_option("-o,--output", opts->output, "SVG file to write (board.json goes beside it)")
       ->capture_default_str();
   cmd->add_option("--rows", opts->rows, "squares along the board's height")->capture_default_str();
@@ -43,41 +43,43 @@ void add_pattern_command(CLI::App& app, int& exit_code) {
       ->capture_default_str();
   cmd->add_option("--page", opts->page, "A3, A4 or WIDTHxHEIGHT in mm (turned to fit)")
       ->capture_default_str();
-  cmd->add_flag("--pdf", opts->pdf, "also write a PDF beside the SVG");
+  cmd->add_flag("--pdf", opts->pdf, "also write a PDF beside the SVG (the same drawing and page)");
   cmd->add_option("--charuco", opts->charuco,
                   "write a ChArUco board instead: COLSxROWS:SQUARE_MM:MARKER_MM[:DICT] (squares; DICT e.g. "
                   "DICT_4X4_50, the default); corner ids as OpenCV numbers them");
   cmd->callback([opts, &exit_code] {
+    // Both kinds of board go through one drawing: the SVG, the PDF and the JSON beside them.
+    const chessboard::PageSize page = chessboard::parse_page_size(opts->page);
+    chessboard::PageDrawing drawing;
+    std::string json_text, summary;
+    char buf[240];
     if (!opts->charuco.empty()) {
-      if (opts->pdf) throw Error(ErrorKind::usage, "--pdf: not available with --charuco (print the SVG)");
       const chessboard::CharucoBoard board = chessboard::parse_charuco_board(opts->charuco, "--charuco");
-      const chessboard::PageSize page = chessboard::parse_page_size(opts->page);
-      std::filesystem::path svg = opts->output;
-      std::filesystem::path json = svg.parent_path() / (svg.stem().string() + ".json");
-      io::write_file_atomically(svg, chessboard::charuco_svg(board, page));
-      io::write_file_atomically(json, chessboard::charuco_json(board, page));
-      std::printf("wrote %s and %s (ChArUco %dx%d squares of %g mm, markers %g mm %s, %d corners)\n", svg.c_str(),
-                  json.c_str(), board.cols, board.rows, board.square_mm, board.marker_mm, board.dictionary.c_str(),
-                  board.corner_count());
-      exit_code = 0;
-      return;
+      drawing = chessboard::charuco_drawing(board, page);
+      json_text = chessboard::charuco_json(board, page);
+      std::snprintf(buf, sizeof buf, "ChArUco %dx%d squares of %g mm, markers %g mm %s, %d corners", board.cols, board.rows,
+                    board.square_mm, board.marker_mm, board.dictionary.c_str(), board.corner_count());
+    } else {
+      const chessboard::ImprovedBoard board{opts->cols, opts->rows, opts->square_mm};
+      const chessboard::PagedBoard paged = chessboard::place_on_page(board, page);
+      drawing = chessboard::page_drawing(paged);
+      json_text = chessboard::pattern_json(paged);
+      std::snprintf(buf, sizeof buf, "%dx%d squares of %g mm, %d corners", board.cols, board.rows, board.square_mm,
+                    board.corner_count());
     }
-    chessboard::ImprovedBoard board{opts->cols, opts->rows, opts->square_mm};
-    chessboard::PagedBoard paged =
-        chessboard::place_on_page(board, chessboard::parse_page_size(opts->page));
+    summary = buf;
     std::filesystem::path svg = opts->output;
     std::filesystem::path json = svg.parent_path() / (svg.stem().string() + ".json");
-    io::write_file_atomically(svg, chessboard::pattern_svg(paged));
-    io::write_file_atomically(json, chessboard::pattern_json(paged));
+    io::write_file_atomically(svg, chessboard::drawing_svg(drawing));
+    io::write_file_atomically(json, json_text);
     std::printf("wrote %s and %s", svg.c_str(), json.c_str());
     if (opts->pdf) {
       std::filesystem::path pdf = svg;
       pdf.replace_extension(".pdf");
-      io::write_file_atomically(pdf, chessboard::pattern_pdf(paged));
+      io::write_file_atomically(pdf, chessboard::drawing_pdf(drawing));
       std::printf(" and %s", pdf.c_str());
     }
-    std::printf(" (%dx%d squares of %g mm, %d corners, page %g x %g mm)\n", board.cols, board.rows,
-                board.square_mm, board.corner_count(), paged.page_width_mm, paged.page_height_mm);
+    std::printf(" (%s, page %g x %g mm)\n", summary.c_str(), drawing.width_mm, drawing.height_mm);
     exit_code = 0;
   });
 }
@@ -120,6 +122,10 @@ nlohmann::ordered_json detection_json(const std::string& image, const chessboard
   if (det.order_ambiguous) j["order_ambiguous"] = true;
   if (det.partial) j["partial"] = true;
   if (!det.note.empty()) j["note"] = det.note;
+  if (!det.refinement.empty()) {
+    j["refinement"] = det.refinement;  // ChArUco: the others keep OpenCV's cornerSubPix positions
+    j["refined_corners"] = det.refined_corners;
+  }
   j["milliseconds"] = millis;
   return j;
 }
@@ -166,8 +172,11 @@ void add_detect_command(CLI::App& parent, int& exit_code) {
       double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
       all.push_back(detection_json(path, det, status, ms));
       if (!opts->json && opts->output.empty()) {
-        std::printf("%s: %s%s%s (%zu corners, %.0f ms)\n", path.c_str(), status.c_str(),
-                    det.reason.empty() ? "" : ": ", det.reason.c_str(), det.corners.size(), ms);
+        std::string refined;
+        if (!det.refinement.empty() && det.ok)
+          refined = ", " + std::to_string(det.refined_corners) + " refined by " + det.refinement;
+        std::printf("%s: %s%s%s (%zu corners%s, %.0f ms)\n", path.c_str(), status.c_str(),
+                    det.reason.empty() ? "" : ": ", det.reason.c_str(), det.corners.size(), refined.c_str(), ms);
       }
     }
     std::string text = all.dump(2) + "\n";
