@@ -4,9 +4,13 @@
 // frames with no board. Detectors: goniocal (edge-model and Förstner refinement), OpenCV
 // findChessboardCorners + cornerSubPix, findChessboardCornersSB (plain and
 // EXHAUSTIVE|ACCURACY), and mrgingham (its CLI, on a plain 5x5 board: it takes square grids
-// only). Everything single-threaded. Prints one markdown table.
+// only). Then ChArUco boards (clean, noise, blur + noise, partly hidden): goniocal's ChArUco
+// detector (OpenCV's markers and interpolated corners, refined by edge model or Förstner) against
+// OpenCV's own (detectMarkers + interpolateCornersCharuco, whose corners come from cornerSubPix).
+// Everything single-threaded. Prints one markdown table per board kind.
 //
 //   chessboard_bench [--images N] [--size PX] [--skip-slow] [--mrgingham PATH] [--keep DIR]
+//                    [--charuco-only]
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -16,6 +20,7 @@
 #include <functional>
 #include <map>
 #include <memory>
+#include <opencv2/aruco/charuco.hpp>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core/utility.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -141,11 +146,141 @@ bool run_with_timeout(const std::function<bool(std::vector<cv::Point2f>&)>& dete
   return ok;
 }
 
+// --- ChArUco -----------------------------------------------------------------------------------
+
+struct CharucoStats {
+  int frames = 0, detected = 0, found = 0, visible = 0, wrong_ids = 0;
+  std::vector<double> errors;  // per corner with the right id, pixels
+  std::vector<double> millis;
+};
+
+// Every found corner is scored against the true corner of its own id; one farther than 2 px from
+// it (or with an id the board does not have) counts as a wrong id.
+void score_charuco(CharucoStats& st, const std::vector<cv::Point2d>& found, const std::vector<int>& ids,
+                   const std::vector<cv::Point2d>& truth, int visible, double ms) {
+  st.frames++;
+  st.millis.push_back(ms);
+  st.visible += visible;
+  if (found.empty()) return;
+  st.detected++;
+  st.found += static_cast<int>(found.size());
+  for (std::size_t i = 0; i < found.size(); ++i) {
+    const bool known = ids[i] >= 0 && ids[i] < static_cast<int>(truth.size());
+    const double e = known ? cv::norm(found[i] - truth[static_cast<std::size_t>(ids[i])]) : 1e9;
+    if (e > 2.0) ++st.wrong_ids;
+    else st.errors.push_back(e);
+  }
+}
+
+// Renders ChArUco boards at 2048x2048 (rotations 0..360, tilts to 50 degrees) and prints their table.
+void run_charuco_bench(int images, int size_px) {
+  struct CharucoCondition {
+    std::string name;
+    double blur, noise;
+    bool hidden;
+  };
+  const std::vector<CharucoCondition> conditions = {{"clean (no blur, no noise)", 0, 0, false},
+                                                    {"noise 5 (blur 1)", 1, 5, false},
+                                                    {"blur 3, noise 12", 3, 12, false},
+                                                    {"partly hidden, 40% (blur 1, noise 5)", 1, 5, true}};
+  const BoardSpec spec = parse_board_spec("charuco:9x7:40:30:DICT_4X4_50");
+  const CharucoBoard& board = spec.charuco_board;
+  const cv::Ptr<cv::aruco::CharucoBoard> cvb = cv::aruco::CharucoBoard::create(
+      board.cols, board.rows, static_cast<float>(board.square_mm), static_cast<float>(board.marker_mm),
+      cv::aruco::getPredefinedDictionary(cv::aruco::DICT_4X4_50));
+  const std::vector<std::string> detectors = {"goniocal edge-model", "goniocal Förstner",
+                                              "OpenCV interpolateCornersCharuco (cornerSubPix), -0.5 px"};
+  const cv::Size size(size_px, size_px);
+  std::printf("\nChArUco %s, %dx%d px, %d images per condition\n\n", spec.text().c_str(), size_px, size_px, images);
+  std::printf("| condition | detector | detected | corners found / visible | wrong ids | RMS px | p95 px | max px | >0.5 px | median ms |\n");
+  std::printf("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n");
+  std::fflush(stdout);
+  for (std::size_t ci = 0; ci < conditions.size(); ++ci) {
+    const CharucoCondition& cond = conditions[ci];
+    std::map<std::string, CharucoStats> table;
+    std::mt19937 rng(static_cast<unsigned>(5000 + ci));
+    std::uniform_real_distribution<double> u(0, 1);
+    for (int k = 0; k < images; ++k) {
+      const double roll = 360.0 * k / images, tilt = 50 * u(rng), axis = 360 * u(rng);
+      const double scale = size_px / 12.0 * (0.55 + 0.4 * u(rng));  // pixels per square
+      const cv::Point2d centre(size_px / 2.0 + (u(rng) - 0.5) * 0.1 * size_px, size_px / 2.0 + (u(rng) - 0.5) * 0.1 * size_px);
+      const cv::Matx33d h = make_board_homography({0, 0, double(board.cols), double(board.rows)}, centre, scale, roll, tilt,
+                                                  axis, 2.5 * size_px);
+      RenderStyle st;
+      st.blur_sigma = cond.blur, st.noise_sigma = cond.noise, st.seed = static_cast<std::uint64_t>(7000 + ci * 100 + k);
+      const SceneBoard sb{printed_shape(board), std::make_shared<HomographyView>(h), true};
+      const std::vector<cv::Point2d> truth = true_corners(sb);
+      cv::Mat image = render_scene(size, {sb}, st);
+      // The hidden part: everything beyond a line through the board at a random angle, painted
+      // the background's grey with the same noise; corners half a square clear of it are visible.
+      int visible = static_cast<int>(truth.size());
+      if (cond.hidden) {
+        const double angle = 2 * CV_PI * u(rng);
+        const cv::Point2d n(std::cos(angle), std::sin(angle)), t(-n.y, n.x);
+        std::vector<double> along;
+        for (const cv::Point2d& p : truth) along.push_back((p - centre).dot(n));
+        const double cut = percentile(along, 0.6);
+        const double far = 3.0 * size_px;
+        const cv::Point2d a = centre + n * cut;
+        const std::vector<cv::Point> cover = {a - t * far, a + t * far, a + t * far + n * far, a - t * far + n * far};
+        cv::Mat mask = cv::Mat::zeros(size, CV_8U), grey(size, CV_64F);
+        cv::fillConvexPoly(mask, cover, 255, cv::LINE_8);
+        cv::randn(grey, st.background, std::max(cond.noise, 1e-9));
+        cv::Mat grey8;
+        grey.convertTo(grey8, CV_8U);
+        grey8.copyTo(image, mask);
+        visible = 0;
+        for (double d : along) visible += d < cut - 0.5 * scale;
+      }
+      for (Refinement ref : {Refinement::edge_model, Refinement::forstner}) {
+        DetectorOptions o;
+        o.refinement = ref;
+        auto t0 = std::chrono::steady_clock::now();
+        const Detection det = detect_board(image, spec, o);
+        const double ms = elapsed_ms(t0);
+        std::vector<cv::Point2d> pts;
+        std::vector<int> ids;
+        if (det.ok)
+          for (const auto& c : det.corners) pts.push_back(c.position), ids.push_back(c.id);
+        score_charuco(table[detectors[ref == Refinement::edge_model ? 0 : 1]], pts, ids, truth, visible, ms);
+      }
+      {
+        auto t0 = std::chrono::steady_clock::now();
+        std::vector<std::vector<cv::Point2f>> markers, rejected;
+        std::vector<int> marker_ids, ids;
+        std::vector<cv::Point2f> corners;
+        cv::aruco::detectMarkers(image, cvb->dictionary, markers, marker_ids, cv::aruco::DetectorParameters::create(), rejected);
+        if (!marker_ids.empty()) cv::aruco::interpolateCornersCharuco(markers, marker_ids, image, cvb, corners, ids);
+        const double ms = elapsed_ms(t0);
+        std::vector<cv::Point2d> pts;
+        if (ids.size() >= 4)  // OpenCV 4.6's ChArUco corners put pixel centres at +0.5 (see charuco.cpp)
+          for (const auto& c : corners) pts.emplace_back(c.x - 0.5, c.y - 0.5);
+        else
+          ids.clear();
+        score_charuco(table[detectors[2]], pts, ids, truth, visible, ms);
+      }
+      std::fprintf(stderr, "\rChArUco %s: %d/%d   ", cond.name.c_str(), k + 1, images);
+    }
+    std::fprintf(stderr, "\n");
+    for (const std::string& d : detectors) {
+      const CharucoStats& s = table[d];
+      double sum = 0;
+      int gross = 0;
+      for (double e : s.errors) sum += e * e, gross += e > 0.5;
+      const double rms = s.errors.empty() ? NAN : std::sqrt(sum / static_cast<double>(s.errors.size()));
+      std::printf("| %s | %s | %d/%d | %d/%d | %d | %.4f | %.4f | %.4f | %d | %.0f |\n", cond.name.c_str(), d.c_str(),
+                  s.detected, s.frames, s.found, s.visible, s.wrong_ids, rms, percentile(s.errors, 0.95),
+                  percentile(s.errors, 1.0), gross, percentile(s.millis, 0.5));
+    }
+    std::fflush(stdout);
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   int images = 24, size_px = 2048;
-  bool skip_slow = false;
+  bool skip_slow = false, charuco_only = false;
   std::string mrgingham = "mrgingham", keep;
   for (int i = 1; i < argc; ++i) {
     std::string a = argv[i];
@@ -154,8 +289,10 @@ int main(int argc, char** argv) {
     else if (a == "--skip-slow") skip_slow = true;
     else if (a == "--mrgingham" && i + 1 < argc) mrgingham = argv[++i];
     else if (a == "--keep" && i + 1 < argc) keep = argv[++i];
+    else if (a == "--charuco-only") charuco_only = true;
     else {
-      std::fprintf(stderr, "usage: %s [--images N] [--size PX] [--skip-slow] [--mrgingham PATH] [--keep DIR]\n", argv[0]);
+      std::fprintf(stderr, "usage: %s [--images N] [--size PX] [--skip-slow] [--mrgingham PATH] [--keep DIR] [--charuco-only]\n",
+                   argv[0]);
       return 2;
     }
   }
@@ -175,6 +312,7 @@ int main(int argc, char** argv) {
   conditions.push_back({"vignetting 50% (blur 1, noise 2)", style(1, 2, 30, 220, 0.5)});
   conditions.push_back({"clutter (blur 1, noise 2)", style(1, 2), true, 4});
   conditions.push_back({"no board, clutter (blur 1, noise 2)", style(1, 2), false, 6});
+  if (charuco_only) conditions.clear();
 
   const ImprovedBoard improved;
   const PlainBoard plain{5, 4, 40};
@@ -188,9 +326,11 @@ int main(int argc, char** argv) {
   std::filesystem::path tmp = keep.empty() ? std::filesystem::temp_directory_path() / "goniocal_chessboard_bench" : std::filesystem::path(keep);
   std::filesystem::create_directories(tmp);
 
-  std::printf("| condition | detector | detected | order as printed | false pos. | RMS px | p95 px | max px | >0.5 px | median ms |\n");
-  std::printf("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n");
-  std::fflush(stdout);
+  if (!charuco_only) {
+    std::printf("| condition | detector | detected | order as printed | false pos. | RMS px | p95 px | max px | >0.5 px | median ms |\n");
+    std::printf("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n");
+    std::fflush(stdout);
+  }
   for (std::size_t ci = 0; ci < conditions.size(); ++ci) {
     const Condition& cond = conditions[ci];
     std::mt19937 rng(static_cast<unsigned>(1000 + ci));
@@ -320,6 +460,6 @@ int main(int argc, char** argv) {
     if (classic_timeouts[cond.name] > 0) std::printf("| %s | (classic detector stopped after %.0f s on %d frames; counted as not found, time = the limit) | | | | | | | | |\n", cond.name.c_str(), kClassicTimeoutSeconds, classic_timeouts[cond.name]);
     std::fflush(stdout);
   }
-
+  run_charuco_bench(images, size_px);
   return 0;
 }

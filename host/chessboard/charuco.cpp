@@ -265,6 +265,9 @@ Detection detect_charuco(const cv::Mat& grey, const cv::Mat& grey8, const Charuc
   std::vector<cv::Point2f> corners;
   std::vector<int> ids;
   cv::aruco::interpolateCornersCharuco(ours, our_ids, grey8, cvb, corners, ids, cv::noArray(), cv::noArray(), 2);
+  // OpenCV 4.6 returns these corners with the top-left pixel's centre at (0.5, 0.5) (its cornerSubPix
+  // result shifted by half a pixel, opencv_contrib PR 3024); goniocal's pixel centres are at integers.
+  for (cv::Point2f& p : corners) p -= cv::Point2f(0.5f, 0.5f);
   det.candidates = static_cast<int>(ours.size());
   if (ids.size() < 4) {
     det.reason = "too few corners: " + std::to_string(ids.size()) + " ChArUco corners from " + std::to_string(ours.size()) +
