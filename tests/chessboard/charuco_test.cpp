@@ -1,8 +1,11 @@
-// ChArUco boards: the printable layout is OpenCV's (ids, positions, marker bits), detection numbers
-// corners absolutely under rotation and tilt, a partly covered board still gives true ids, two
-// boards and bad specs are refused, and partial views calibrate.
+// ChArUco boards: the printable layout is OpenCV's (ids, positions, marker bits) in SVG and PDF,
+// goniocal's refinement improves on OpenCV's corners, detection numbers corners absolutely under
+// rotation and tilt, a partly covered board still gives true ids after either refinement, two
+// boards and bad specs are refused with the field named, and partial views calibrate.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <nlohmann/json.hpp>
 #include <opencv2/aruco/charuco.hpp>
 #include <opencv2/calib3d.hpp>
@@ -66,6 +69,93 @@ TEST(Charuco, PatternIsOpenCvsLayout) {
   EXPECT_GT(black_pixels, 600 * 840 / 3);
 }
 
+TEST(Charuco, PdfIsTheSvgsDrawingOnItsPage) {
+  const CharucoBoard board = test_board();
+  // 200 x 280 mm of board: an A4 page turned to portrait (595.2756 x 841.8898 pt).
+  const std::string pdf = charuco_pdf(board, parse_page_size("A4"));
+  EXPECT_EQ(pdf.rfind("%PDF-1.4", 0), 0u);
+  EXPECT_NE(pdf.find("/MediaBox [0 0 595.2756 841.8898]"), std::string::npos);
+  EXPECT_NE(pdf.find("%%EOF"), std::string::npos);
+  const std::size_t xref = pdf.find("\nxref\n");
+  ASSERT_NE(xref, std::string::npos);
+  EXPECT_NE(pdf.find("startxref\n" + std::to_string(xref + 1)), std::string::npos);
+  // Every black polygon of the SVG is one filled path of the PDF.
+  const std::string svg = charuco_svg(board, parse_page_size("A4"));
+  const auto count = [](const std::string& text, const std::string& what) {
+    std::size_t n = 0;
+    for (std::size_t at = text.find(what); at != std::string::npos; at = text.find(what, at + 1)) ++n;
+    return n;
+  };
+  const std::size_t polygons = count(svg, "<polygon ");
+  EXPECT_GT(polygons, 17u + 17u);  // 18 black squares and the markers' cells
+  EXPECT_EQ(count(pdf, "h f\n"), polygons);
+  // A page that is too small is refused with both sizes.
+  try {
+    charuco_pdf(board, parse_page_size("150x150"));
+    ADD_FAILURE() << "a 200 x 280 mm board fitted a 150 mm page";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.kind(), ErrorKind::bad_input);
+    EXPECT_NE(std::string(e.what()).find("ChArUco board needs 210.0 x 290.0 mm"), std::string::npos) << e.what();
+  }
+}
+
+// RMS distance to the truth of the corners' own ids.
+double rms_error(const std::vector<DetectedCorner>& corners, const std::vector<cv::Point2d>& truth) {
+  double sum = 0;
+  for (const DetectedCorner& c : corners) {
+    const double d = cv::norm(c.position - truth[static_cast<std::size_t>(c.id)]);
+    sum += d * d;
+  }
+  return std::sqrt(sum / static_cast<double>(corners.size()));
+}
+
+TEST(Charuco, RefinementBeatsOpenCvsCorners) {
+  const CharucoBoard board = test_board();
+  const cv::Rect2d extent(0, 0, board.cols, board.rows);
+  SceneBoard sb{printed_shape(board),
+                std::make_shared<HomographyView>(make_board_homography(extent, {449.5, 449.5}, 110, 20, 30, 60)), true};
+  RenderStyle style;
+  style.blur_sigma = 2.0, style.noise_sigma = 6, style.supersampling = 4, style.seed = 17;
+  const cv::Mat image = render_scene({900, 900}, {sb}, style);
+  const std::vector<cv::Point2d> truth = true_corners(sb);
+  // OpenCV's own corners (its cornerSubPix), in goniocal's pixel convention.
+  const cv::Ptr<cv::aruco::CharucoBoard> cvb = cv::aruco::CharucoBoard::create(
+      5, 7, 40.f, 30.f, cv::aruco::getPredefinedDictionary(cv::aruco::DICT_4X4_50));
+  std::vector<std::vector<cv::Point2f>> markers, rejected;
+  std::vector<int> marker_ids, ids;
+  std::vector<cv::Point2f> opencv_corners;
+  cv::aruco::detectMarkers(image, cvb->dictionary, markers, marker_ids, cv::aruco::DetectorParameters::create(), rejected);
+  cv::aruco::interpolateCornersCharuco(markers, marker_ids, image, cvb, opencv_corners, ids);
+  ASSERT_EQ(ids.size(), 24u);
+  std::vector<DetectedCorner> unrefined;
+  for (std::size_t k = 0; k < ids.size(); ++k)
+    unrefined.push_back({ids[k], cv::Point2d(opencv_corners[k]) - cv::Point2d(0.5, 0.5), 0});
+  const double opencv_rms = rms_error(unrefined, truth);
+
+  const BoardSpec spec = parse_board_spec("charuco:5x7:40:30");
+  DetectorOptions options;  // the default: edge model
+  const Detection edge = detect_board(image, spec, options);
+  ASSERT_TRUE(edge.ok) << edge.reason;
+  ASSERT_EQ(edge.corners.size(), 24u);
+  EXPECT_EQ(edge.refinement, "edge-model");
+  EXPECT_EQ(edge.refined_corners, 24);
+  const double edge_rms = rms_error(edge.corners, truth);
+  EXPECT_LT(edge_rms, 0.6 * opencv_rms) << "edge model " << edge_rms << " px, OpenCV " << opencv_rms << " px";
+  for (const DetectedCorner& c : edge.corners) EXPECT_GT(c.sigma, 0) << "id " << c.id;
+
+  options.refinement = Refinement::forstner;
+  const Detection forstner = detect_board(image, spec, options);
+  ASSERT_TRUE(forstner.ok) << forstner.reason;
+  EXPECT_EQ(forstner.refinement, "forstner");
+  EXPECT_EQ(forstner.refined_corners, 24);
+  // Förstner's own window, not OpenCV's positions: the corners moved, and stay sub-pixel.
+  double moved = 0;
+  for (std::size_t k = 0; k < forstner.corners.size(); ++k)
+    moved = std::max(moved, cv::norm(forstner.corners[k].position - edge.corners[k].position));
+  EXPECT_GT(moved, 1e-3);
+  EXPECT_LT(rms_error(forstner.corners, truth), 0.2);
+}
+
 TEST(Charuco, DetectsAbsoluteIdsUnderRotationAndTilt) {
   const CharucoBoard board = test_board();
   BoardSpec spec = parse_board_spec("charuco:5x7:40:30");
@@ -86,14 +176,22 @@ TEST(Charuco, PartlyCoveredBoardKeepsTrueIds) {
   CharucoScene scene = render_charuco(board, {900, 800}, 90, 30, 20, 70);
   // Cover the left half of the image.
   cv::rectangle(scene.image, cv::Rect(0, 0, 450, 800), cv::Scalar(120), cv::FILLED);
-  Detection det = detect_board(scene.image, spec);
-  ASSERT_TRUE(det.ok) << det.reason;
-  EXPECT_TRUE(det.partial);
-  EXPECT_GE(det.corners.size(), 6u);
-  EXPECT_LT(det.corners.size(), 24u);
-  for (const DetectedCorner& c : det.corners) {
-    EXPECT_GT(c.position.x, 450);
-    EXPECT_LT(cv::norm(c.position - scene.corners[static_cast<std::size_t>(c.id)]), 0.15) << "id " << c.id;
+  // Both refinements keep the absolute ids: every corner lands on the true corner of its own id.
+  for (Refinement refinement : {Refinement::edge_model, Refinement::forstner}) {
+    DetectorOptions options;
+    options.refinement = refinement;
+    Detection det = detect_board(scene.image, spec, options);
+    ASSERT_TRUE(det.ok) << det.reason;
+    EXPECT_TRUE(det.partial);
+    EXPECT_GE(det.corners.size(), 6u);
+    EXPECT_LT(det.corners.size(), 24u);
+    EXPECT_EQ(det.refined_corners, static_cast<int>(det.corners.size())) << det.refinement;
+    EXPECT_NE(det.note.find("ids are absolute"), std::string::npos) << det.note;
+    for (const DetectedCorner& c : det.corners) {
+      EXPECT_GT(c.position.x, 450);
+      EXPECT_LT(cv::norm(c.position - scene.corners[static_cast<std::size_t>(c.id)]), 0.15)
+          << det.refinement << " id " << c.id;
+    }
   }
 }
 
@@ -123,6 +221,24 @@ TEST(Charuco, TwoBoardsAndBadSpecsAreRefused) {
     }
   }
   EXPECT_EQ(parse_board_spec("charuco:5x7:40:30:5x5_100").text(), "charuco:5x7:40:30:DICT_5X5_100");
+  // The message names the option, the field and the value that is wrong.
+  const auto message = [](const std::string& text, const std::string& option) {
+    try {
+      parse_charuco_board(text, option);
+    } catch (const Error& e) {
+      EXPECT_EQ(e.kind(), ErrorKind::usage) << text;
+      return std::string(e.what());
+    }
+    ADD_FAILURE() << text << " accepted";
+    return std::string();
+  };
+  std::string why = message("5x7:40:40", "--charuco");
+  EXPECT_NE(why.find("--charuco"), std::string::npos) << why;
+  EXPECT_NE(why.find("the marker (40 mm) must be positive and smaller than the square (40 mm)"), std::string::npos) << why;
+  why = message("5x7:40:30:DICT_9X9_50", "--board");
+  EXPECT_NE(why.find("unknown dictionary 'DICT_9X9_50'"), std::string::npos) << why;
+  why = message("20x20:40:30:DICT_4X4_50", "--board");
+  EXPECT_NE(why.find("need 200 markers; DICT_4X4_50 has 50"), std::string::npos) << why;
 }
 
 TEST(Charuco, PartialViewsCalibrate) {

@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <sstream>
@@ -130,9 +131,14 @@ TEST_F(Cli, CalibrateWritesTheSolverResultKeys) {
 }
 
 TEST_F(Cli, CharucoPatternAndDetect) {
-  CommandResult r = goniocal("pattern --charuco 5x7:40:30:DICT_4X4_50 --page A4 -o " + (dir / "charuco.svg").string());
+  CommandResult r =
+      goniocal("pattern --charuco 5x7:40:30:DICT_4X4_50 --page A4 --pdf -o " + (dir / "charuco.svg").string());
   ASSERT_EQ(r.code, 0) << r.out;
   EXPECT_TRUE(fs::exists(dir / "charuco.svg"));
+  std::ifstream pdf_file(dir / "charuco.pdf", std::ios::binary);
+  const std::string pdf((std::istreambuf_iterator<char>(pdf_file)), std::istreambuf_iterator<char>());
+  EXPECT_EQ(pdf.rfind("%PDF-1.4", 0), 0u);
+  EXPECT_NE(pdf.find("/MediaBox [0 0 595.2756 841.8898]"), std::string::npos);  // A4 portrait
   std::ifstream in(dir / "charuco.json");
   auto j = nlohmann::json::parse(in);
   EXPECT_EQ(j["kind"], "charuco");
@@ -155,6 +161,8 @@ TEST_F(Cli, CharucoPatternAndDetect) {
   for (const auto& c : d[0]["corners"])
     EXPECT_LT(cv::norm(cv::Point2d(c["x"], c["y"]) - truth[c["id"].get<std::size_t>()]), 0.1);
   EXPECT_FALSE(d[0].contains("partial"));
+  EXPECT_EQ(d[0]["refinement"], "edge-model");
+  EXPECT_EQ(d[0]["refined_corners"], 24);
 }
 
 TEST_F(Cli, CalibrateErrorsNameTheFiles) {
