@@ -3,7 +3,6 @@
 #include <cstring>
 #include <fstream>
 #include <map>
-#include <sstream>
 
 #include "io/error.h"
 
@@ -34,12 +33,10 @@ FirmwareImage assemble(const std::filesystem::path& path, const std::map<uint32_
   image.base = segments.begin()->first;
   uint64_t end = image.base;
   for (const auto& [address, data] : segments) {
-    if (address < end) bad(path, "segments overlap at address 0x" + [&] {
-      std::ostringstream s;
-      s << std::hex << address;
-      return s.str();
-    }());
+    if (address < end) bad(path, "segments overlap at address " + hex32(address));
     end = static_cast<uint64_t>(address) + data.size();
+    // An Intel HEX record at 0xFFFFFFF0 or an ELF segment near the top can run past 4 GiB.
+    if (end > (uint64_t(1) << 32)) bad(path, "data at " + hex32(address) + " runs past the end of the 32-bit address space");
   }
   if (end - image.base > 64u * 1024u * 1024u) bad(path, "spans more than 64 MiB: segments far apart");
   image.bytes.assign(static_cast<size_t>(end - image.base), 0xFF);

@@ -81,7 +81,15 @@ FlashReport flash_image(Bootloader& bootloader, const FirmwareImage& image, cons
   } catch (const Error& e) {
     throw Error(e.kind(), std::string(e.what()) + ". " + recovery_hint);
   }
-  if (options.start_after) bootloader.go(image.base);
+  if (options.start_after) {
+    try {
+      bootloader.go(image.base);
+    } catch (const Error& e) {
+      throw Error(e.kind(), std::string(e.what()) +
+                                ". The image is written and verified, only not started: release BOOT0 and reset the rig "
+                                "(or power it off and on) to run it.");
+    }
+  }
   return report;
 }
 

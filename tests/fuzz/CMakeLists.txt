@@ -13,12 +13,13 @@ find_program(GONIOCAL_CLANGXX NAMES clang++ clang++-14 REQUIRED)
 # Every target and its bounded run time in the suite, seconds.
 set(GONIOCAL_FUZZ_TARGETS
   protocol_decoder:15 firmware_dispatch:20 observations_csv:10 plan:10 journal:10 result_json:10
-  spot:15 image_file:10 chessboard:15)
+  spot:15 image_file:10 chessboard:15 scene:10 plant_config:10 firmware_image:10 an3155:15)
 
-# The image modules change often (new detector files): the fuzz project compiles the sources the
-# main build lists for them, as static libraries, so the link takes only what the targets use.
+# The image and transport modules change often (new detector files): the fuzz project compiles
+# the sources the main build lists for them, as static libraries, so the link takes only what the
+# targets use.
 set(module_sources)
-foreach(module vision chessboard)
+foreach(module vision chessboard transport)
   get_target_property(dir goniocal_${module} SOURCE_DIR)
   get_target_property(files goniocal_${module} SOURCES)
   list(TRANSFORM files PREPEND ${dir}/)

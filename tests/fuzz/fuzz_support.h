@@ -7,8 +7,10 @@
 #include <exception>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <string>
 #include <string_view>
+#include <type_traits>
 
 #include <unistd.h>
 
@@ -62,6 +64,30 @@ inline std::filesystem::path write_scratch(const std::string& name, const uint8_
   out.write(reinterpret_cast<const char*>(data), static_cast<std::streamsize>(size));
   if (!out) fail("cannot write " + path.string());
   return path;
+}
+
+inline std::filesystem::path write_scratch(const std::string& name, const std::string& text) {
+  return write_scratch(name, reinterpret_cast<const uint8_t*>(text.data()), text.size());
+}
+
+// The round trip every reader with a writer owes. `parse(text, name)` reads a document (name:
+// the file name its errors must carry), `write(value)` writes one. The input either is refused
+// (Error(bad_input), checked by accepts) or reads; then what it reads writes out a document that
+// reads back and writes out byte for byte the same. Returns what the input read as, if it did.
+template <typename Parse, typename Write>
+auto round_trip(const uint8_t* data, size_t size, const std::string& what, Parse&& parse, Write&& write)
+    -> std::optional<std::decay_t<std::invoke_result_t<Parse&, const std::string&, const std::string&>>> {
+  using Value = std::decay_t<std::invoke_result_t<Parse&, const std::string&, const std::string&>>;
+  const std::string text(reinterpret_cast<const char*>(data), size);
+  std::optional<Value> value;
+  if (!accepts([&] { value = parse(text, "fuzz-" + what); })) return std::nullopt;
+  const std::string written = write(*value);
+  std::optional<Value> back;
+  std::string why;
+  if (!accepts([&] { back = parse(written, "again-" + what); }, ErrorKind::bad_input, &why))
+    fail("the " + what + " writer wrote what its reader refuses: " + why + "\n" + written);
+  if (write(*back) != written) fail("the " + what + " round trip changed it:\n" + written);
+  return value;
 }
 
 }  // namespace goniocal::fuzz

@@ -144,6 +144,121 @@ for name, img, ext in [("spot8.png", spot8, ".png"), ("spot16.png", spot16, ".pn
     assert ok
     put("image_file", name, data.tobytes())
 
+# ---- scene: the emulated rig's scene file (keys as host/emulation/emulated_rig.h documents) -------
+put("scene", "two_leds.json", """{
+  "intrinsics": {"ax": 4570.0, "ay": 4571.5, "u0": 1030.2, "v0": 1018.7, "k1": -0.12, "k2": 0.05, "p1": 1e-4},
+  "rotation_deg": [0.2, -0.3, 0.1], "t_rc_mm": [1.5, -2.0, 3.0],
+  "points": [{"id": "near", "distance_m": 2.5, "direction": [0.002, -0.001, 1]},
+             {"id": "far", "distance_m": 5.0}],
+  "lit": "far", "drift_px_per_hour": [0.05, -0.02]
+}
+""")
+put("scene", "board.json", '{"board": {"spec": "improved", "distance_m": 1.2, "rotation_deg": [5, -3, 20]}, '
+    '"points": [{"id": "L1"}]}\n')
+put("scene", "plain_board.json", '{"board": {"spec": "plain:9x6:30"}}\n')
+
+# ---- plant_config: the emulator's plant file (firmware/port/sim/plant_config.cpp) --------------
+put("plant_config", "both_axes.json", """{
+  "axes": {
+    "psi": {"steps_per_rev": 2304000, "counts_per_rev": 8388608, "natural_hz": 18, "damping_ratio": 0.04,
+            "gear_error_arcsec": 6, "gear_error_period_deg": 2, "encoder_error_counts": 0.2,
+            "encoder_error_period_deg": 0.087890625, "index_deg": 1.2345, "limit_neg_deg": -96,
+            "limit_pos_deg": 96, "start_deg": -0.4, "encoder_offset": 123456},
+    "phi": {"natural_hz": 25, "index_deg": 2.5, "start_deg": 0.3, "encoder_offset": -7654321}
+  },
+  "camera": {"exposure_delay_us": 30, "exposure_us": 2000}
+}
+""")
+put("plant_config", "stiff_short.json", '{"axes": {"phi": {"natural_hz": 2000, "damping_ratio": 10, '
+    '"limit_neg_deg": -5, "limit_pos_deg": 5, "start_deg": 0}}}\n')
+
+
+# ---- firmware_image: byte 0 the format (0 .bin, 1 .hex, 2 .elf), then the file -----------------
+def lcg_bytes(n, seed):  # tests/flash/stamped_image.h with_payload
+    out = bytearray()
+    for _ in range(n):
+        seed = (seed * 1664525 + 1013904223) & 0xffffffff
+        out.append(seed >> 24)
+    return out
+
+
+def stamped_image(size=0x400, payload_seed=7):
+    """A tiny valid image: vector table, pseudo-random code, the version record (layout in
+    firmware/port/stm32f4/build_info.h, as tests/flash/stamped_image.h with_record writes it)."""
+    b = bytearray(struct.pack("<II", 0x20001000, 0x08000101)) + lcg_bytes(0x200 - 8, payload_seed)
+    b += b"\xff" * (size - len(b))
+    at = 0x200
+    b[at:at + 128] = bytes(128)
+    struct.pack_into("<IHHII", b, at, 0x4C414347, 1, 128, 0x08000000, size)
+    struct.pack_into("<H", b, at + 0x14, 0x413)
+    b[at + 0x1C:at + 0x1C + 5] = b"9.8.7"
+    b[at + 0x3C:at + 0x3C + 10] = b"test-build"
+    b[at + 0x6C:at + 0x6C + 13] = b"goniocal-f405"
+    struct.pack_into("<I", b, at + 0x10, zlib.crc32(bytes(b)))
+    struct.pack_into("<I", b, at + 0x7C, zlib.crc32(bytes(b[at:at + 0x7C])))
+    return bytes(b)
+
+
+def intel_hex(base, data):
+    def rec(kind, offset, payload):
+        body = bytes([len(payload), offset >> 8, offset & 0xff, kind]) + payload
+        return ":%s%02X\n" % (body.hex().upper(), -sum(body) & 0xff)
+    out = rec(4, 0, struct.pack(">H", base >> 16))
+    for i in range(0, len(data), 16):
+        out += rec(0, (base + i) & 0xffff, data[i:i + 16])
+    return out + rec(1, 0, b"")
+
+
+def elf32_arm(segments):
+    """ELF32 little-endian ARM executable with one PT_LOAD per (physical address, bytes)."""
+    phoff, phsize = 52, 32
+    data_at = phoff + phsize * len(segments)
+    header = b"\x7fELF" + bytes([1, 1, 1]) + bytes(9)
+    header += struct.pack("<HHIIIIIHHHHHH", 2, 40, 1, 0x08000101, phoff, 0, 0x05000000, 52, phsize,
+                          len(segments), 40, 0, 0)
+    phdrs, blobs = b"", b""
+    for address, blob in segments:
+        phdrs += struct.pack("<IIIIIIII", 1, data_at + len(blobs), address, address, len(blob), len(blob), 5, 4)
+        blobs += blob
+    return header + phdrs + blobs
+
+
+image = stamped_image()
+put("firmware_image", "stamped.bin", b"\x00" + image)
+put("firmware_image", "stamped.hex", b"\x01" + intel_hex(0x08000000, image).encode())
+put("firmware_image", "stamped.elf", b"\x02" + elf32_arm([(0x08000000, image[:0x300]), (0x08000300, image[0x300:])]))
+put("firmware_image", "two_segments_gap.hex", b"\x01" + (intel_hex(0x08000000, image[:0x40])[:-12] +
+    intel_hex(0x08010000, b"\x01\x02\x03\x04")).encode())
+
+
+# ---- an3155: byte 0 the mode, then replies (16-bit length + bytes) to each write ----------------
+ACK = b"\x79"
+
+
+def reply(*parts):
+    data = b"".join(parts)
+    return struct.pack("<H", len(data)) + data
+
+
+F4_COMMANDS = bytes([0x00, 0x01, 0x02, 0x11, 0x21, 0x31, 0x44, 0x63, 0x73, 0x82, 0x92])
+identify = (reply(ACK, bytes([len(F4_COMMANDS), 0x31]) + F4_COMMANDS + ACK) +  # GET
+            reply(ACK, b"\x01\x04\x13", ACK))                                   # GET_ID
+flash = reply(ACK) + identify + reply(ACK) + reply(ACK)                          # sync, erase sector 0
+for block in range(3):                                                           # the 4th is all 0xFF
+    flash += reply(ACK) + reply(ACK) + reply(ACK)                                # command, address, data
+for block in range(4):
+    flash += reply(ACK) + reply(ACK) + reply(ACK, image[block * 256:(block + 1) * 256])
+put("an3155", "flash_no_go", b"\x00" + flash)
+put("an3155", "flash_go", b"\x02" + flash + reply(ACK) + reply(ACK))
+put("an3155", "flash_verify_fails", b"\x02" + flash[:-1] + b"\x00")
+put("an3155", "flash_wrong_chip", b"\x00" + reply(ACK) + identify.replace(b"\x04\x13", b"\x04\x19"))
+commands = (reply(ACK) + identify + reply(ACK) + reply(ACK) + reply(ACK, bytes(range(0x35))) +  # read 0x35 bytes
+            reply(ACK) + reply(ACK) + reply(ACK) +                                               # write
+            reply(ACK) * 4 + reply(ACK, ACK) +                                                  # erase, mass erase, unprotect
+            reply(ACK) + reply(ACK))                                                              # GO
+put("an3155", "every_command", b"\x01\x12\x34" + commands)
+put("an3155", "every_command_nack", b"\x01\x00\x00" + commands.replace(ACK, b"\x1f", 5))
+
 # ---- observations_csv and result_json: from the real tools --------------------------------------
 if len(sys.argv) > 1:
     goniocal = sys.argv[1]

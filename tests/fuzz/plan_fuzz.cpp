@@ -2,7 +2,6 @@
 // refused with Error(bad_input); an accepted plan survives plan_to_json -> parse_plan unchanged
 // and expands to the positions its grid promises.
 #include <cstdint>
-#include <string>
 
 #include "acquisition/plan.h"
 #include "fuzz_support.h"
@@ -10,15 +9,9 @@
 using namespace goniocal;
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
-  const std::string text(reinterpret_cast<const char*>(data), size);
-  acquisition::Plan plan;
-  if (!fuzz::accepts([&] { plan = acquisition::parse_plan(text, "fuzz-plan.json"); })) return 0;
-  const std::string json = acquisition::plan_to_json(plan);
-  acquisition::Plan back;
-  std::string why;
-  if (!fuzz::accepts([&] { back = acquisition::parse_plan(json, "again.json"); }, ErrorKind::bad_input, &why))
-    fuzz::fail("plan_to_json wrote a plan the parser refuses: " + why + "\n" + json);
-  if (acquisition::plan_to_json(back) != json) fuzz::fail("plan round trip changed the plan:\n" + json);
+  const auto parsed = fuzz::round_trip(data, size, "plan.json", acquisition::parse_plan, acquisition::plan_to_json);
+  if (!parsed) return 0;
+  const acquisition::Plan& plan = *parsed;
   const size_t psi = plan.psi.values().size(), phi = plan.phi.values().size();
   if (psi == 0 || phi == 0 || psi > 10000 || phi > 10000) fuzz::fail("an axis range with no or too many values");
   const size_t grid = psi * phi * plan.passes.size();

@@ -31,12 +31,6 @@ extern "C" {
 
 namespace goniocal::sim {
 
-EmulatorOptions::EmulatorOptions() {
-  for (int axis = 0; axis < static_cast<int>(RIG_AXIS_COUNT); ++axis) {
-    sim_axis_params_default(&axes[axis], axis);
-  }
-}
-
 namespace {
 
 constexpr uint32_t kPollEveryTicks = 100;        // the firmware's main loop: every 100 us

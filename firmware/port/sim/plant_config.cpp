@@ -80,6 +80,14 @@ void load_axis(const std::string& path, const std::string& prefix, const nlohman
 
 }  // namespace
 
+// Here rather than in emulator.cpp: the plant defaults and the file that overrides them belong
+// together, and the plant-config fuzz target (tests/fuzz/plant_config_fuzz.cpp) links this file alone.
+EmulatorOptions::EmulatorOptions() {
+  for (int axis = 0; axis < static_cast<int>(RIG_AXIS_COUNT); ++axis) {
+    sim_axis_params_default(&axes[axis], axis);
+  }
+}
+
 void load_plant_config(const std::string& path, EmulatorOptions& options) {
   std::ifstream in(path);
   if (!in) throw std::runtime_error(path + ": cannot open");
@@ -99,6 +107,7 @@ void load_plant_config(const std::string& path, EmulatorOptions& options) {
         load_axis(path, "axes." + a.key(), a.value(), options.axes[axis]);
       }
     } else if (it.key() == "camera") {
+      if (!it.value().is_object()) bad(path, "camera", "expected an object");
       for (auto c = it.value().begin(); c != it.value().end(); ++c) {
         const std::string key = "camera." + c.key();
         if (c.key() == "exposure_delay_us") {

@@ -22,7 +22,7 @@ set(fuzz_dir ${src}/tests/fuzz)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc imgcodecs calib3d features2d aruco)
-if(NOT GONIOCAL_FUZZ_vision_SOURCES OR NOT GONIOCAL_FUZZ_chessboard_SOURCES)
+if(NOT GONIOCAL_FUZZ_vision_SOURCES OR NOT GONIOCAL_FUZZ_chessboard_SOURCES OR NOT GONIOCAL_FUZZ_transport_SOURCES)
   message(FATAL_ERROR "configure through the main build (GONIOCAL_FUZZ=ON): it passes the module sources")
 endif()
 find_package(nlohmann_json 3.11 REQUIRED)
@@ -80,3 +80,25 @@ target_sources(result_json_fuzz PRIVATE ${src}/host/calib/result.cpp)
 goniocal_fuzzer(spot spot_fuzz.cpp fz_vision)
 goniocal_fuzzer(image_file image_file_fuzz.cpp fz_vision fz_chessboard)
 goniocal_fuzzer(chessboard chessboard_fuzz.cpp fz_chessboard)
+
+# The emulator's input files: the scene (the reader alone, with the truth it makes) and the plant.
+set(sim_includes ${src}/firmware/port/sim ${src}/firmware/include ${src}/firmware/core ${src}/protocol/include)
+goniocal_fuzzer(scene scene_fuzz.cpp fz_chessboard nlohmann_json::nlohmann_json)
+target_sources(scene_fuzz PRIVATE ${src}/host/emulation/scene.cpp ${src}/host/calib/simulate.cpp)
+target_include_directories(scene_fuzz PRIVATE ${sim_includes})
+goniocal_fuzzer(plant_config plant_config_fuzz.cpp fz_io nlohmann_json::nlohmann_json m)
+target_sources(plant_config_fuzz PRIVATE ${src}/firmware/port/sim/plant_config.cpp ${src}/firmware/port/sim/plant.c)
+target_include_directories(plant_config_fuzz PRIVATE ${sim_includes})
+
+# `goniocal flash`: the image reader, and the AN3155 client with the flashing sequence over an
+# in-memory line (the transport sources for the Transport base class; libserialport for them).
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(SERIALPORT REQUIRED IMPORTED_TARGET libserialport)
+goniocal_fuzzer(firmware_image firmware_image_fuzz.cpp fz_io fz_protocol)
+target_sources(firmware_image_fuzz PRIVATE ${src}/host/flash/firmware_image.cpp)
+add_library(fz_transport STATIC ${GONIOCAL_FUZZ_transport_SOURCES})
+target_link_libraries(fz_transport PUBLIC fz_io PkgConfig::SERIALPORT)
+goniocal_fuzzer(an3155 an3155_fuzz.cpp fz_transport fz_protocol)
+target_sources(an3155_fuzz PRIVATE ${src}/host/flash/an3155.cpp ${src}/host/flash/flasher.cpp
+               ${src}/host/flash/firmware_image.cpp)
+target_include_directories(an3155_fuzz PRIVATE ${src}/tests/flash)
