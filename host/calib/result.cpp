@@ -92,6 +92,9 @@ std::string result_to_json(const CalibrationResult& r) {
                  {"focal_mm", r.camera.focal_mm}};
   j["intrinsics"] = intrinsics_json(r.intrinsics);
   j["std"] = intrinsics_json(r.std);
+  if (r.std_covariance) j["std_covariance"] = intrinsics_json(*r.std_covariance);
+  if (r.std_jackknife) j["std_jackknife"] = intrinsics_json(*r.std_jackknife);
+  if (!r.std_method.empty()) j["std_method"] = r.std_method;
   j["held"] = r.held;
   j["R_rc"] = json::array();
   for (int row = 0; row < 3; ++row) j["R_rc"].push_back({r.R_rc(row, 0), r.R_rc(row, 1), r.R_rc(row, 2)});
@@ -181,6 +184,14 @@ CalibrationResult result_from_json(std::string_view text, const std::string& whe
     }
     r.intrinsics = intrinsics_from(member(j, "intrinsics", where), where, "intrinsics");
     r.std = intrinsics_from(member(j, "std", where), where, "std");
+    for (const char* key : {"std_covariance", "std_jackknife"}) {
+      if (!j.contains(key) || j[key].is_null()) continue;
+      (std::string(key) == "std_covariance" ? r.std_covariance : r.std_jackknife) = intrinsics_from(j[key], where, key);
+    }
+    if (j.contains("std_method")) {
+      if (!j["std_method"].is_string()) bad(where, "key 'std_method' is not a string");
+      r.std_method = j["std_method"].get<std::string>();
+    }
     if (j.contains("held")) r.held = j["held"].get<std::vector<std::string>>();
     const json& rows = member(j, "R_rc", where);
     if (!rows.is_array() || rows.size() != 3) bad(where, "key 'R_rc' is not 3 rows");

@@ -16,7 +16,8 @@
 // n_observations, n_rejected, warnings[], correlation{names, matrix}, camera{width, height,
 // pixel_pitch_um, focal_mm}, solver{iterations, final_cost, converged, seconds}, residuals[{point,
 // psi_deg, phi_deg, u, v, du, dv, rejected}] (du = predicted - observed), cross_validation (or null),
-// per_point_fits [{point, distance_m, intrinsics, std}], source.
+// per_point_fits [{point, distance_m, intrinsics, std}], source; chessboard (zhang) results also
+// std_covariance{ax..b2} and std_jackknife{ax..b2} (the two estimates behind std) and std_method.
 #pragma once
 
 #include <Eigen/Core>
@@ -95,6 +96,10 @@ struct CalibrationResult {
   model::Intrinsics intrinsics{};
   model::Intrinsics std{};         // NaN where held or unknown
   std::vector<std::string> held;   // intrinsic names held fixed, e.g. {"b1"}
+  // Where std is chosen from more than one estimate (chessboard): each of them, and which rule
+  // gave std (e.g. "jackknife over views"). Empty / absent for the rotary-table solvers.
+  std::optional<model::Intrinsics> std_covariance, std_jackknife;
+  std::string std_method;
   Eigen::Matrix3d R_rc = Eigen::Matrix3d::Identity();
   std::optional<Eigen::Vector3d> t_rc_mm, t_rc_std_mm;
   std::vector<ReferencePointResult> points;

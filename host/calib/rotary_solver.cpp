@@ -178,17 +178,7 @@ struct Covariances {
 
 Covariances covariances(ceres::Problem& problem, State& s, ModelKind kind, double scale) {
   Covariances c;
-  ceres::Covariance::Options options;
-  // SPARSE_QR factors J itself (rank-revealing, relative to the column norms), not J^T J: the
-  // columns here span 0.05 (k3) to 5000 (rotations) px per unit, which squares into a condition
-  // number DENSE_SVD's J^T J test calls singular although the parameters are determined.
-  options.algorithm_type = ceres::SPARSE_QR;
-  // Eigen's SparseQR: SuiteSparseQR here is built with TBB, whose worker threads cost more
-  // wall-clock time than the whole factorisation on a busy two-core machine.
-  options.sparse_linear_algebra_library_type = ceres::EIGEN_SPARSE;
-  options.num_threads = 1;
-  ceres::Covariance covariance(options);
-  std::vector<std::pair<const double*, const double*>> blocks = {{s.intrinsics.data(), s.intrinsics.data()}};
+  BlockCovariance::Pairs blocks = {{s.intrinsics.data(), s.intrinsics.data()}};
   if (kind == ModelKind::full) {
     blocks.push_back({s.t_rc_m.data(), s.t_rc_m.data()});
     blocks.push_back({s.intrinsics.data(), s.t_rc_m.data()});
@@ -196,23 +186,17 @@ Covariances covariances(ceres::Problem& problem, State& s, ModelKind kind, doubl
       if (problem.HasParameterBlock(&point.distance_m) && !problem.IsParameterBlockConstant(&point.distance_m))
         blocks.push_back({&point.distance_m, &point.distance_m});
   }
-  if (!covariance.Compute(blocks, &problem)) return c;
-  Eigen::Matrix<double, 11, 11, Eigen::RowMajor> ci;
-  covariance.GetCovarianceBlock(s.intrinsics.data(), s.intrinsics.data(), ci.data());
-  c.intrinsics = ci * scale;
+  const BlockCovariance covariance(problem, blocks, scale);
+  if (!covariance.ok()) return c;
+  constexpr int n = model::kIntrinsicCount;
+  c.intrinsics = covariance.block(s.intrinsics.data(), n, s.intrinsics.data(), n);
   if (kind == ModelKind::full) {
-    Eigen::Matrix<double, 3, 3, Eigen::RowMajor> ct;
-    covariance.GetCovarianceBlock(s.t_rc_m.data(), s.t_rc_m.data(), ct.data());
-    c.t_rc = ct * scale;
-    Eigen::Matrix<double, 11, 3, Eigen::RowMajor> cit;
-    covariance.GetCovarianceBlock(s.intrinsics.data(), s.t_rc_m.data(), cit.data());
-    c.intrinsics_t = cit * scale;
+    c.t_rc = covariance.block(s.t_rc_m.data(), 3, s.t_rc_m.data(), 3);
+    c.intrinsics_t = covariance.block(s.intrinsics.data(), n, s.t_rc_m.data(), 3);
     for (auto& point : s.points) {
       double var = std::nan("");
-      if (problem.HasParameterBlock(&point.distance_m) && !problem.IsParameterBlockConstant(&point.distance_m)) {
-        covariance.GetCovarianceBlock(&point.distance_m, &point.distance_m, &var);
-        var *= scale;
-      }
+      if (problem.HasParameterBlock(&point.distance_m) && !problem.IsParameterBlockConstant(&point.distance_m))
+        var = covariance.block(&point.distance_m, 1, &point.distance_m, 1)(0, 0);
       c.distance_var.push_back(var);
     }
   }

@@ -91,6 +91,23 @@ double predicted_angular_error_arcsec(const model::Intrinsics& intrinsics, const
   return std::sqrt(std::max(mean_variance, 0.0)) * 180.0 / M_PI * 3600.0;
 }
 
+BlockCovariance::BlockCovariance(ceres::Problem& problem, const Pairs& blocks, double scale) : scale_(scale) {
+  ceres::Covariance::Options options;
+  options.algorithm_type = ceres::SPARSE_QR;
+  options.sparse_linear_algebra_library_type = ceres::EIGEN_SPARSE;
+  options.num_threads = 1;
+  covariance_ = std::make_unique<ceres::Covariance>(options);
+  ok_ = covariance_->Compute(blocks, &problem);
+}
+
+BlockCovariance::~BlockCovariance() = default;
+
+Eigen::MatrixXd BlockCovariance::block(const double* a, int rows, const double* b, int cols) const {
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> c(rows, cols);
+  covariance_->GetCovarianceBlock(a, b, c.data());
+  return c * scale_;
+}
+
 Eigen::MatrixXd tangent_correlations(ceres::Problem& problem, const std::vector<double*>& blocks_first) {
   ceres::Problem::EvaluateOptions evaluate;
   problem.GetParameterBlocks(&evaluate.parameter_blocks);

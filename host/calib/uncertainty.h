@@ -3,12 +3,15 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <memory>
+#include <utility>
 #include <vector>
 
 #include "calib/result.h"
 
 namespace ceres {
 class Problem;
+class Covariance;
 }
 
 namespace goniocal::calib {
@@ -25,6 +28,30 @@ void fill_uncertainty(CalibrationResult& result, const IntrinsicsCovariance& int
 // the intrinsics' covariance alone (first-order propagation through model::unproject).
 double predicted_angular_error_arcsec(const model::Intrinsics& intrinsics, const IntrinsicsCovariance& covariance,
                                       const CameraSpec& camera);
+
+// The covariance of chosen parameter blocks of a solved Ceres problem, times `scale` (the
+// solver's sigma^2, e.g. SSR / (m - n)), as every goniocal solver computes it: SPARSE_QR on J
+// itself (rank-revealing relative to the column norms; J^T J would square a condition number
+// that spans 0.05 (k3) to 5000 (rotations) px per unit into one DENSE_SVD calls singular) with
+// Eigen's SparseQR on one thread (SuiteSparseQR here runs TBB workers that cost more than the
+// factorisation on a busy two-core machine). ok() is false when J is rank deficient.
+class BlockCovariance {
+ public:
+  using Pairs = std::vector<std::pair<const double*, const double*>>;
+  BlockCovariance(ceres::Problem& problem, const Pairs& blocks, double scale);
+  ~BlockCovariance();
+  BlockCovariance(const BlockCovariance&) = delete;
+  BlockCovariance& operator=(const BlockCovariance&) = delete;
+  bool ok() const { return ok_; }
+  // The scaled rows x cols block between parameter blocks a and b (ambient coordinates); one of
+  // the pairs given to the constructor.
+  Eigen::MatrixXd block(const double* a, int rows, const double* b, int cols) const;
+
+ private:
+  std::unique_ptr<ceres::Covariance> covariance_;
+  double scale_ = 1;
+  bool ok_ = false;
+};
 
 // Correlations of a Ceres problem's free parameters (tangent space, the blocks in `blocks`' order
 // first, then the rest), from its Jacobian with columns scaled to unit norm so the test is

@@ -23,6 +23,8 @@ namespace {
 constexpr double kRadToArcsec = 180.0 / M_PI * 3600.0;
 constexpr std::size_t kMinViews = 3;
 constexpr std::size_t kMinCorners = 6;
+// The jackknife over views needs enough views that each left out still leaves a good solve.
+constexpr std::size_t kMinJackknifeViews = 6;
 
 // A view's pose: angle-axis rotation (rad) then translation (mm), board frame (mm) to camera.
 using Pose = std::array<double, 6>;
@@ -262,21 +264,47 @@ Fit ceres_fit(const std::vector<ViewData>& views, const std::vector<bool>& use, 
   if (!(dof > 0)) throw Error(ErrorKind::solve_failed, "chessboard calibrate: fewer corners than parameters");
   const double scale = 2.0 * b.summary.final_cost / dof;
 
-  ceres::Covariance::Options co;
-  co.algorithm_type = ceres::SPARSE_QR;  // as the rotary solver: factors J, not J^T J
-  co.sparse_linear_algebra_library_type = ceres::EIGEN_SPARSE;
-  co.num_threads = 1;
-  ceres::Covariance covariance(co);
-  const std::vector<std::pair<const double*, const double*>> blocks = {{fit.intrinsics.data(), fit.intrinsics.data()}};
-  if (covariance.Compute(blocks, b.problem.get())) {
-    Eigen::Matrix<double, model::kIntrinsicCount, model::kIntrinsicCount, Eigen::RowMajor> c;
-    covariance.GetCovarianceBlock(fit.intrinsics.data(), fit.intrinsics.data(), c.data());
-    fit.covariance = c * scale;
+  const calib::BlockCovariance covariance(*b.problem, {{fit.intrinsics.data(), fit.intrinsics.data()}}, scale);
+  if (covariance.ok()) {
+    constexpr int n = model::kIntrinsicCount;
+    fit.covariance = covariance.block(fit.intrinsics.data(), n, fit.intrinsics.data(), n);
     fit.have_covariance = true;
   } else {
     fit.warnings.push_back("the covariance is rank deficient: the views do not determine every parameter");
   }
   return fit;
+}
+
+// Jackknife over views: the solve again without each used view in turn (started from the full
+// solution, the same parameters held), var = (n - 1) / n * sum (theta_i - mean)^2. Unlike the
+// covariance it does not assume that the corners' errors are independent: a detector's errors
+// are correlated within a view (they share its blur, tilt and sampling), and what a view adds
+// or takes away is what resampling views measures. NaN where held.
+model::Intrinsics jackknife_std(const Fit& fit, const std::vector<ViewData>& views, const std::vector<bool>& use) {
+  const bool hold_b1 = std::count(fit.held.begin(), fit.held.end(), "b1") > 0;
+  const bool hold_b2 = std::count(fit.held.begin(), fit.held.end(), "b2") > 0;
+  std::vector<model::Intrinsics> leave_out;
+  for (std::size_t i = 0; i < views.size(); ++i) {
+    if (!use[i]) continue;
+    std::vector<bool> without = use;
+    without[i] = false;
+    model::Intrinsics in = fit.intrinsics;
+    std::vector<Pose> poses = fit.poses;
+    const Bundle b = solve_bundle(in, poses, views, without, hold_b1, hold_b2);
+    if (b.summary.termination_type == ceres::FAILURE || b.summary.termination_type == ceres::USER_FAILURE)
+      throw Error(ErrorKind::solve_failed, "chessboard calibrate: the solve without view " + views[i].view->name +
+                                               " (jackknife) failed: " + b.summary.message);
+    leave_out.push_back(in);
+  }
+  const double n = static_cast<double>(leave_out.size());
+  model::Intrinsics out;
+  for (std::size_t p = 0; p < out.size(); ++p) {
+    double mean = 0, sum2 = 0;
+    for (const auto& in : leave_out) mean += in[p] / n;
+    for (const auto& in : leave_out) sum2 += (in[p] - mean) * (in[p] - mean);
+    out[p] = sum2 > 0 ? std::sqrt((n - 1) / n * sum2) : NAN;
+  }
+  return out;
 }
 
 }  // namespace
@@ -355,7 +383,34 @@ ZhangCalibration calibrate_zhang(const std::vector<CalibrationView>& views, cons
   r.warnings = fit.warnings;
   r.std.fill(NAN);
   if (fit.have_covariance) {
-    calib::fill_uncertainty(r, fit.covariance, nullptr, nullptr);
+    std::vector<bool> use(data.size());
+    for (std::size_t i = 0; i < data.size(); ++i) use[i] = !outlier[i];
+    model::Intrinsics cov_std;
+    for (std::size_t p = 0; p < cov_std.size(); ++p) {
+      const double var = fit.covariance(static_cast<Eigen::Index>(p), static_cast<Eigen::Index>(p));
+      cov_std[p] = var > 0 ? std::sqrt(var) : NAN;
+    }
+    r.std_covariance = cov_std;
+    calib::IntrinsicsCovariance reported = fit.covariance;
+    r.std_method = "covariance";
+    const auto used = static_cast<std::size_t>(std::count(use.begin(), use.end(), true));
+    if (used >= kMinJackknifeViews) {
+      r.std_jackknife = jackknife_std(fit, data, use);
+      // std: the larger of the two per parameter (the covariance's sigma scaled up where the
+      // views scatter more than it predicts); the correlations stay the covariance's.
+      Eigen::Matrix<double, model::kIntrinsicCount, 1> ratio;
+      for (std::size_t p = 0; p < cov_std.size(); ++p) {
+        const double jack = (*r.std_jackknife)[p];
+        ratio(static_cast<Eigen::Index>(p)) = std::isfinite(cov_std[p]) && std::isfinite(jack) ? std::max(1.0, jack / cov_std[p]) : 1.0;
+      }
+      reported = ratio.asDiagonal() * fit.covariance * ratio.asDiagonal();
+      r.std_method = "max(covariance, jackknife over views)";
+    } else {
+      r.warnings.push_back("std from the covariance alone (it assumes independent corner errors): " +
+                           std::to_string(used) + " views, the jackknife over views needs " +
+                           std::to_string(kMinJackknifeViews));
+    }
+    calib::fill_uncertainty(r, reported, nullptr, nullptr);
   } else if (options.solver == ZhangSolver::opencv) {
     r.std = fit.opencv_std;
   }

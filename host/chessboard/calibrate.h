@@ -6,7 +6,12 @@
 //   ceres   (default) OpenCV's calibrateCamera as the start, then a Ceres bundle adjustment of
 //           goniocal's own camera model (model/camera_model.h: ax ay u0 v0 k1 k2 k3 p1 p2 b1 b2)
 //           and every view's pose; b1 / b2 held, or (allow_b) freed only when the data separate
-//           them (the rotary solver's degeneracy test); std from the covariance scaled by SSR / (m - n).
+//           them (the rotary solver's degeneracy test). Two uncertainties: the covariance scaled
+//           by SSR / (m - n) (RESULT.json std_covariance; it assumes independent corner errors)
+//           and, with 6 or more views, the jackknife over views (std_jackknife: each view left
+//           out in turn). A detector's corner errors are correlated within a view, which the
+//           covariance does not see; std is the larger of the two per parameter (std_method says
+//           which rule), and the correlation matrix is the covariance's.
 //   opencv  calibrateCamera alone (5-coefficient radial-tangential model), std from OpenCV
 //           (4.6 inflates them by about sqrt(2)). Kept for comparison.
 // The OpenCV model maps onto goniocal's: ax=fx, ay=fy, u0=cx, v0=cy, k1 k2 k3 as is,

@@ -242,6 +242,23 @@ bool ModelCameraView::pixel_to_board(cv::Point2d pixel, cv::Point2d& board) cons
   return true;
 }
 
+std::shared_ptr<ModelCameraView> random_calibration_view(const model::Intrinsics& intrinsics, const ImprovedBoard& board,
+                                                         std::mt19937& rng) {
+  std::uniform_real_distribution<double> u(-1, 1);
+  const double tilt = 0.25 + 0.37 * std::abs(u(rng)), axis = CV_PI * u(rng), roll = CV_PI * u(rng);
+  cv::Matx33d r_tilt, r_roll;
+  cv::Rodrigues(cv::Vec3d(tilt * std::cos(axis), tilt * std::sin(axis), 0), r_tilt);
+  cv::Rodrigues(cv::Vec3d(0, 0, roll), r_roll);
+  const cv::Matx33d r = r_tilt * r_roll;
+  cv::Vec3d rvec;
+  cv::Rodrigues(r, rvec);
+  const cv::Vec3d centre(board.cols / 2.0 * board.square_mm, board.rows / 2.0 * board.square_mm, 0);
+  // Drawn distance first, then y, then x (the order the first calibration_bench runs drew them in).
+  const double ahead = 1250 + 60 * u(rng), oy = 50 * u(rng), ox = 50 * u(rng);
+  const cv::Vec3d t = cv::Vec3d(ox, oy, ahead) - r * centre;
+  return std::make_shared<ModelCameraView>(intrinsics, rvec, t, board.square_mm);
+}
+
 cv::Matx33d make_board_homography(cv::Rect2d extent, cv::Point2d centre, double scale,
                                   double roll_deg, double tilt_deg, double tilt_axis_deg,
                                   double focal_px) {

@@ -6,6 +6,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <random>
 #include <vector>
 
 #include <opencv2/core.hpp>
@@ -105,6 +106,12 @@ cv::Mat render_scene(cv::Size size, const std::vector<SceneBoard>& boards, const
 // The same before quantisation, CV_64F.
 cv::Mat render_scene_exact(cv::Size size, const std::vector<SceneBoard>& boards,
                            const RenderStyle& style);
+
+// A random calibration view through `intrinsics` (calibration_bench and the calibration tests):
+// the board's centre 1.25 m +- 60 mm ahead and within 50 mm of the optical axis in x and y,
+// tilted 14-36 degrees about a random axis, any roll. Draws 7 uniform numbers from rng.
+std::shared_ptr<ModelCameraView> random_calibration_view(const model::Intrinsics& intrinsics, const ImprovedBoard& board,
+                                                         std::mt19937& rng);
 
 // Ground truth: the image positions of the shape's corners (index = id) and of its origin.
 std::vector<cv::Point2d> true_corners(const SceneBoard& board);

@@ -171,11 +171,17 @@ std::string summary_markdown(const CalibrationResult& r, const std::vector<std::
      << format_number(r.angular_rms_arcsec, 3) << " arcsec per coordinate); predicted angular error of a measured direction "
      << format_number(r.predicted_angular_error_arcsec, 3) << " arcsec. Observations: " << r.n_observations << ", rejected "
      << r.n_rejected << ".\n\n";
-  md << "| parameter | value | std |\n| --- | ---: | ---: |\n";
+  // Chessboard results carry the two estimates std is chosen from: shown beside it.
+  const bool both = r.std_covariance && r.std_jackknife;
+  auto cell = [](double v) { return std::isfinite(v) ? format_number(v, 3) : std::string("held"); };
+  if (both) md << "std: " << r.std_method << " (the covariance assumes independent corner errors).\n\n";
+  md << "| parameter | value | std |" << (both ? " std covariance | std jackknife |" : "") << "\n| --- | ---: | ---: |"
+     << (both ? " ---: | ---: |" : "") << "\n";
   for (int i = 0; i < model::kIntrinsicCount; ++i) {
     const auto k = static_cast<size_t>(i);
-    md << "| " << model::kIntrinsicNames[k] << " | " << format_number(r.intrinsics[k], 9) << " | "
-       << (std::isfinite(r.std[k]) ? format_number(r.std[k], 3) : std::string("held")) << " |\n";
+    md << "| " << model::kIntrinsicNames[k] << " | " << format_number(r.intrinsics[k], 9) << " | " << cell(r.std[k]) << " |";
+    if (both) md << " " << cell((*r.std_covariance)[k]) << " | " << cell((*r.std_jackknife)[k]) << " |";
+    md << "\n";
   }
   if (r.t_rc_mm) md << "| t_RC [mm] | " << r.t_rc_mm->transpose() << " | " << (r.t_rc_std_mm ? *r.t_rc_std_mm : Eigen::Vector3d::Zero()).transpose() << " |\n";
   md << "\n";

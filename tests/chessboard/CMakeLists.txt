@@ -9,3 +9,4 @@ goniocal_add_gtest(chessboard_cli_test chessboard SOURCES cli_test.cpp
 add_dependencies(chessboard_cli_test goniocal)
 goniocal_add_gtest(chessboard_charuco_test chessboard SOURCES charuco_test.cpp
   LIBS goniocal_chessboard nlohmann_json::nlohmann_json)
+goniocal_add_gtest(chessboard_calibrate_sigma_test chessboard SOURCES calibrate_sigma_test.cpp LIBS goniocal_chessboard)
