@@ -150,6 +150,7 @@ bool run_with_timeout(const std::function<bool(std::vector<cv::Point2f>&)>& dete
 
 struct CharucoStats {
   int frames = 0, detected = 0, found = 0, visible = 0, wrong_ids = 0;
+  int refined = -1;  // goniocal: corners its refinement placed (the others keep OpenCV's)
   std::vector<double> errors;  // per corner with the right id, pixels
   std::vector<double> millis;
 };
@@ -172,17 +173,20 @@ void score_charuco(CharucoStats& st, const std::vector<cv::Point2d>& found, cons
   }
 }
 
-// Renders ChArUco boards at 2048x2048 (rotations 0..360, tilts to 50 degrees) and prints their table.
+// Renders ChArUco boards at 2048x2048 (rotations 0..360, tilts to 50 degrees, 94-162 px per square
+// unless the condition says otherwise) and prints their table.
 void run_charuco_bench(int images, int size_px) {
   struct CharucoCondition {
     std::string name;
     double blur, noise;
     bool hidden;
+    double scale_from = 0.55, scale_to = 0.95;  // of the largest board that fits at any rotation
   };
   const std::vector<CharucoCondition> conditions = {{"clean (no blur, no noise)", 0, 0, false},
                                                     {"noise 5 (blur 1)", 1, 5, false},
                                                     {"blur 3, noise 12", 3, 12, false},
-                                                    {"partly hidden, 40% (blur 1, noise 5)", 1, 5, true}};
+                                                    {"partly hidden, 40% (blur 1, noise 5)", 1, 5, true},
+                                                    {"small, 43-67 px per square (blur 1, noise 5)", 1, 5, false, 0.25, 0.39}};
   const BoardSpec spec = parse_board_spec("charuco:9x7:40:30:DICT_4X4_50");
   const CharucoBoard& board = spec.charuco_board;
   const cv::Ptr<cv::aruco::CharucoBoard> cvb = cv::aruco::CharucoBoard::create(
@@ -192,8 +196,8 @@ void run_charuco_bench(int images, int size_px) {
                                               "OpenCV interpolateCornersCharuco (cornerSubPix), -0.5 px"};
   const cv::Size size(size_px, size_px);
   std::printf("\nChArUco %s, %dx%d px, %d images per condition\n\n", spec.text().c_str(), size_px, size_px, images);
-  std::printf("| condition | detector | detected | corners found / visible | wrong ids | RMS px | p95 px | max px | >0.5 px | median ms |\n");
-  std::printf("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n");
+  std::printf("| condition | detector | detected | corners found / visible | refined | wrong ids | RMS px | p95 px | max px | >0.5 px | median ms |\n");
+  std::printf("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n");
   std::fflush(stdout);
   for (std::size_t ci = 0; ci < conditions.size(); ++ci) {
     const CharucoCondition& cond = conditions[ci];
@@ -202,7 +206,7 @@ void run_charuco_bench(int images, int size_px) {
     std::uniform_real_distribution<double> u(0, 1);
     for (int k = 0; k < images; ++k) {
       const double roll = 360.0 * k / images, tilt = 50 * u(rng), axis = 360 * u(rng);
-      const double scale = size_px / 12.0 * (0.55 + 0.4 * u(rng));  // pixels per square
+      const double scale = size_px / 12.0 * (cond.scale_from + (cond.scale_to - cond.scale_from) * u(rng));  // px per square
       const cv::Point2d centre(size_px / 2.0 + (u(rng) - 0.5) * 0.1 * size_px, size_px / 2.0 + (u(rng) - 0.5) * 0.1 * size_px);
       const cv::Matx33d h = make_board_homography({0, 0, double(board.cols), double(board.rows)}, centre, scale, roll, tilt,
                                                   axis, 2.5 * size_px);
@@ -242,7 +246,9 @@ void run_charuco_bench(int images, int size_px) {
         std::vector<int> ids;
         if (det.ok)
           for (const auto& c : det.corners) pts.push_back(c.position), ids.push_back(c.id);
-        score_charuco(table[detectors[ref == Refinement::edge_model ? 0 : 1]], pts, ids, truth, visible, ms);
+        CharucoStats& stats = table[detectors[ref == Refinement::edge_model ? 0 : 1]];
+        score_charuco(stats, pts, ids, truth, visible, ms);
+        if (det.ok) stats.refined = std::max(stats.refined, 0) + det.refined_corners;
       }
       {
         auto t0 = std::chrono::steady_clock::now();
@@ -268,8 +274,9 @@ void run_charuco_bench(int images, int size_px) {
       int gross = 0;
       for (double e : s.errors) sum += e * e, gross += e > 0.5;
       const double rms = s.errors.empty() ? NAN : std::sqrt(sum / static_cast<double>(s.errors.size()));
-      std::printf("| %s | %s | %d/%d | %d/%d | %d | %.4f | %.4f | %.4f | %d | %.0f |\n", cond.name.c_str(), d.c_str(),
-                  s.detected, s.frames, s.found, s.visible, s.wrong_ids, rms, percentile(s.errors, 0.95),
+      const std::string refined = s.refined < 0 ? "-" : std::to_string(s.refined);
+      std::printf("| %s | %s | %d/%d | %d/%d | %s | %d | %.4f | %.4f | %.4f | %d | %.0f |\n", cond.name.c_str(), d.c_str(),
+                  s.detected, s.frames, s.found, s.visible, refined.c_str(), s.wrong_ids, rms, percentile(s.errors, 0.95),
                   percentile(s.errors, 1.0), gross, percentile(s.millis, 0.5));
     }
     std::fflush(stdout);
