@@ -1,4 +1,2 @@
 goniocal_add_gtest(acquisition_plan_test acquisition SOURCES plan_test.cpp LIBS goniocal_acquisition)
 goniocal_add_gtest(resume_journal_test resume SOURCES journal_test.cpp LIBS goniocal_acquisition goniocal_test_support)
-goniocal_add_gtest(acquisition_fuzz_regression_test acquisition SOURCES fuzz_regression_test.cpp
-  LIBS goniocal_acquisition goniocal_protocol goniocal_test_support)

@@ -4,6 +4,12 @@
 # for a bounded time in CTest as fuzz.<target>, from its seed corpus (tests/fuzz/corpus/<target>/,
 # never written) and a scratch corpus in the build tree that keeps what earlier runs found.
 # tools/fuzz runs them for longer.
+# What the fuzz targets found, replayed through the product's functions: part of every build.
+goniocal_add_gtest(fuzz_regression_test fuzz SOURCES regression_test.cpp
+  LIBS goniocal_acquisition goniocal_calib goniocal_emulation goniocal_emulator goniocal_flash goniocal_protocol
+       goniocal_test_support nlohmann_json::nlohmann_json)
+target_include_directories(fuzz_regression_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/flash)
+
 if(NOT GONIOCAL_FUZZ)
   return()
 endif()

@@ -4,5 +4,3 @@ goniocal_add_gtest(solver_tests solver
   TIMEOUT 300)  # the Monte-Carlo test takes ~90 s under ASan on a busy machine (~1 s in RelWithDebInfo)
 goniocal_add_script_test(cli solver
   COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:goniocal> ${PROJECT_SOURCE_DIR})
-goniocal_add_gtest(solver_fuzz_regression_test solver SOURCES fuzz_regression_test.cpp
-  LIBS goniocal_calib nlohmann_json::nlohmann_json)
