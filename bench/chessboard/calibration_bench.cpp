@@ -169,11 +169,13 @@ int main(int argc, char** argv) {
   std::normal_distribution<double> gauss(0, 1);
   const bool render = noise_only == 0;
   std::vector<Tally> tally;
-  ZhangOptions ceres_opt, free_b, opencv_opt;
+  ZhangOptions ceres_opt, held_b, free_b, opencv_opt;
+  held_b.free_b2 = false;
   free_b.allow_b = true;
   opencv_opt.solver = ZhangSolver::opencv;
-  enum { kCeres, kFreeB, kOpenCv, kIid, kShuffled };
-  tally.emplace_back(render ? "ceres (goniocal model)" : "ceres, truth + iid noise");
+  enum { kCeres, kHeldB, kFreeB, kOpenCv, kIid, kShuffled };
+  tally.emplace_back(render ? "ceres (default: b2 tried free)" : "ceres, truth + iid noise");
+  tally.emplace_back("ceres, b1 and b2 held");
   tally.emplace_back("ceres, b1/b2 tried free");
   tally.emplace_back(render ? "opencv calibrateCamera" : "opencv, truth + iid noise");
   if (render) tally.emplace_back("ceres, truth + iid (detector RMS)"), tally.emplace_back("ceres, truth + shuffled errors");
@@ -209,6 +211,7 @@ int main(int argc, char** argv) {
       true_px.push_back(truth_px);
     }
     solve(tally[kCeres], views, spec, ceres_opt, truth, t, trace);
+    solve(tally[kHeldB], views, spec, held_b, truth, t, trace);
     solve(tally[kFreeB], views, spec, free_b, truth, t, trace);
     solve(tally[kOpenCv], views, spec, opencv_opt, truth, t, trace);
     if (!render) continue;

@@ -215,38 +215,46 @@ std::string format(const char* fmt, double a) {
   return text;
 }
 
-// OpenCV's solve as the start, then goniocal's model by Ceres: b1 / b2 free unless the data
-// cannot separate them, then the covariance scaled by sigma^2 = SSR / (m - n).
+// OpenCV's solve as the start, then goniocal's model by Ceres: b2 (and with allow_b b1) free
+// unless the data cannot separate it, then the covariance scaled by sigma^2 = SSR / (m - n).
 Fit ceres_fit(const std::vector<ViewData>& views, const std::vector<bool>& use, cv::Size size, const ZhangOptions& options) {
   const Fit start = opencv_fit(views, use, size);
   Fit fit;
   fit.intrinsics = start.intrinsics;
   fit.poses = start.poses;
-  bool hold_b1 = !options.allow_b, hold_b2 = !options.allow_b;
+  bool hold_b1 = !options.allow_b, hold_b2 = !(options.free_b2 || options.allow_b);
   Bundle b = solve_bundle(fit.intrinsics, fit.poses, views, use, hold_b1, hold_b2);
   fit.iterations = static_cast<int>(b.summary.iterations.size());
-  if (!hold_b1 || !hold_b2) {
+  std::vector<int> tried;
+  if (!hold_b1) tried.push_back(model::b1);
+  if (!hold_b2) tried.push_back(model::b2);
+  if (!tried.empty()) {
+    // Columns are the tangent space: a held b1 has none, so b2's column is one to the left.
     const Eigen::MatrixXd corr = calib::tangent_correlations(*b.problem, {fit.intrinsics.data()});
     auto worst = [&](int which) {
+      const Eigen::Index col = which - (hold_b1 && which > model::b1 ? 1 : 0);
       double w = 0;
       for (Eigen::Index j = 0; j < corr.cols(); ++j)
-        if (j != which && std::isfinite(corr(which, j))) w = std::max(w, std::abs(corr(which, j)));
+        if (j != col && std::isfinite(corr(col, j))) w = std::max(w, std::abs(corr(col, j)));
       return w;
     };
+    std::vector<int> hold;
     if (corr.rows() == 0) {
-      hold_b1 = hold_b2 = true;
-      fit.warnings.push_back("b1, b2 held at 0: with them free the normal equations are singular");
+      hold = tried;
+      fit.warnings.push_back(std::string(tried.size() == 2 ? "b1, b2" : model::kIntrinsicNames[static_cast<std::size_t>(tried[0])]) +
+                             " held at 0: with " + (tried.size() == 2 ? "them" : "it") + " free the normal equations are singular");
     } else {
-      for (int which : {model::b1, model::b2}) {
+      for (int which : tried) {
         const double w = worst(which);
         if (w > options.b_max_correlation) {
-          (which == model::b1 ? hold_b1 : hold_b2) = true;
+          hold.push_back(which);
           fit.warnings.push_back(std::string(model::kIntrinsicNames[static_cast<std::size_t>(which)]) +
                                  format(" held at 0: it is degenerate with another parameter in this data (|correlation| %.6f)", w));
         }
       }
     }
-    if (hold_b1 || hold_b2) {
+    for (int which : hold) (which == model::b1 ? hold_b1 : hold_b2) = true;
+    if (!hold.empty()) {
       fit.intrinsics = start.intrinsics;
       fit.poses = start.poses;
       b = solve_bundle(fit.intrinsics, fit.poses, views, use, hold_b1, hold_b2);

@@ -5,8 +5,10 @@
 // Two solvers on the same views:
 //   ceres   (default) OpenCV's calibrateCamera as the start, then a Ceres bundle adjustment of
 //           goniocal's own camera model (model/camera_model.h: ax ay u0 v0 k1 k2 k3 p1 p2 b1 b2)
-//           and every view's pose; b1 / b2 held, or (allow_b) freed only when the data separate
-//           them (the rotary solver's degeneracy test). Two uncertainties: the covariance scaled
+//           and every view's pose; b2 tried free and b1 held (allow_b: b1 tried too), each kept
+//           free only when the data separate it (the rotary solver's degeneracy test). Holding
+//           b2 at 0 on a camera that has it biases ax and ay (0.29 px RMS through the published
+//           camera's b2 = 4.4e-5, docs/BENCHMARKS.md) where no sigma can show it. Two uncertainties: the covariance scaled
 //           by SSR / (m - n) (RESULT.json std_covariance; it assumes independent corner errors)
 //           and, with 6 or more views, the jackknife over views (std_jackknife: each view left
 //           out in turn). A detector's corner errors are correlated within a view, which the
@@ -44,10 +46,12 @@ struct ZhangOptions {
   ZhangSolver solver = ZhangSolver::ceres;
   // A view whose RMS exceeds this many times the median view RMS (and 0.3 px) is an outlier.
   double outlier_ratio = 3.0;
-  // ceres: b1 / b2 are held at 0 unless allow_b; then each is freed only while its correlation
-  // with another free parameter stays below b_max_correlation and the normal equations are
-  // regular (b1 x_n rescales u like ax does, so on board views it is nearly always held; a b1
-  // that slips past the test trades against ax, which is why it is off by default).
+  // ceres: b2 (free_b2) and, with allow_b, b1 are tried free; each stays free only while its
+  // correlation with another free parameter stays below b_max_correlation and the normal
+  // equations are regular. b1 x_n rescales u like ax does, so on board views it is nearly
+  // always held, and a b1 that slips past the test trades against ax: off by default. b2
+  // (skew-like) is determined by tilted views.
+  bool free_b2 = true;
   bool allow_b = false;
   double b_max_correlation = 0.999;
   // Camera data for RESULT.json's camera{} (0 when unknown; the solve does not need them).

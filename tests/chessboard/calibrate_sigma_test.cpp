@@ -31,32 +31,44 @@ struct Scatter {
   double reported = 0, covariance = 0, jackknife = 0;
 };
 
-Scatter scatter(const ErrorModel& errors, int trials, unsigned seed) {
+// Ten random views of the 9x7 board of 30 mm through the published camera (b2 = 4.4e-5), the
+// true corners moved by `errors`.
+std::vector<CalibrationView> views_with(const ErrorModel& errors, std::mt19937& rng, const std::string& trial) {
   const model::Intrinsics truth = calib::published_intrinsics();
   const calib::CameraSpec camera = calib::published_camera();
   const ImprovedBoard board{9, 7, 30.0};
-  const BoardSpec spec = parse_board_spec("improved:9x7:30");
-  std::mt19937 rng(seed);
   std::normal_distribution<double> gauss(0, 1);
+  std::vector<CalibrationView> views;
+  for (int k = 0; k < 10; ++k) {
+    const auto view = random_calibration_view(truth, board, rng);
+    const cv::Matx22d affine(gauss(rng), gauss(rng), gauss(rng), gauss(rng));
+    CalibrationView v{trial + "v" + std::to_string(k), {camera.width, camera.height}, {}};
+    for (int id = 0; id < board.corner_count(); ++id) {
+      const cv::Point2d b = board.corner(id);
+      cv::Point2d px;
+      if (!view->board_to_pixel(b, px)) continue;
+      const cv::Vec2d field = affine * cv::Vec2d(b.x - board.cols / 2.0, b.y - board.rows / 2.0) * errors.affine_px;
+      px += cv::Point2d(field[0] + errors.iid_px * gauss(rng), field[1] + errors.iid_px * gauss(rng));
+      v.corners.push_back({id, px, 0.0});
+    }
+    views.push_back(v);
+  }
+  return views;
+}
+
+const BoardSpec& board_spec() {
+  static const BoardSpec spec = parse_board_spec("improved:9x7:30");
+  return spec;
+}
+
+Scatter scatter(const ErrorModel& errors, int trials, unsigned seed) {
+  const model::Intrinsics truth = calib::published_intrinsics();
+  std::mt19937 rng(seed);
   double z_reported = 0, z_covariance = 0, z_jackknife = 0;
   int n = 0;
   for (int t = 0; t < trials; ++t) {
-    std::vector<CalibrationView> views;
-    for (int k = 0; k < 10; ++k) {
-      const auto view = random_calibration_view(truth, board, rng);
-      const cv::Matx22d affine(gauss(rng), gauss(rng), gauss(rng), gauss(rng));
-      CalibrationView v{"t" + std::to_string(t) + "v" + std::to_string(k), {camera.width, camera.height}, {}};
-      for (int id = 0; id < board.corner_count(); ++id) {
-        const cv::Point2d b = board.corner(id);
-        cv::Point2d px;
-        if (!view->board_to_pixel(b, px)) continue;
-        const cv::Vec2d field = affine * cv::Vec2d(b.x - board.cols / 2.0, b.y - board.rows / 2.0) * errors.affine_px;
-        px += cv::Point2d(field[0] + errors.iid_px * gauss(rng), field[1] + errors.iid_px * gauss(rng));
-        v.corners.push_back({id, px, 0.0});
-      }
-      views.push_back(v);
-    }
-    const calib::CalibrationResult r = calibrate_zhang(views, spec).result;
+    const std::vector<CalibrationView> views = views_with(errors, rng, "t" + std::to_string(t));
+    const calib::CalibrationResult r = calibrate_zhang(views, board_spec()).result;
     EXPECT_TRUE(r.std_covariance && r.std_jackknife) << "trial " << t;
     if (!r.std_covariance || !r.std_jackknife) continue;
     for (int p : {model::ax, model::ay, model::u0, model::v0}) {
@@ -91,6 +103,25 @@ TEST(CalibrateSigma, CorrelatedCornerErrorsScatterAsReported) {
   EXPECT_GT(s.covariance, 2.0) << "the error model no longer defeats the covariance: the test lost its point";
   EXPECT_GT(s.reported, 0.5);
   EXPECT_LT(s.reported, 1.5);
+}
+
+// The published camera has b2 = 4.4e-5: holding b2 at 0 (the default before issue 7's
+// measurements) biases the focal length by far more than any sigma says, even from nearly exact
+// corners; the default tries b2 free and recovers it.
+TEST(CalibrateSigma, HoldingB2BiasesTheFocalLengthTheDefaultFreesIt) {
+  std::mt19937 rng(5);
+  const std::vector<CalibrationView> views = views_with({0.0005, 0.0}, rng, "exact");
+  const model::Intrinsics truth = calib::published_intrinsics();
+  const calib::CalibrationResult def = calibrate_zhang(views, board_spec()).result;
+  EXPECT_EQ(def.held, std::vector<std::string>{"b1"});
+  EXPECT_NEAR(def.intrinsics[model::b2], truth[model::b2], 1e-6);
+  EXPECT_NEAR(def.intrinsics[model::ax], truth[model::ax], 0.02);
+  EXPECT_NEAR(def.intrinsics[model::ay], truth[model::ay], 0.02);
+  ZhangOptions held;
+  held.free_b2 = false;
+  const calib::CalibrationResult h = calibrate_zhang(views, board_spec(), held).result;
+  EXPECT_EQ(h.held, (std::vector<std::string>{"b1", "b2"}));
+  EXPECT_GT(std::abs(h.intrinsics[model::ax] - truth[model::ax]), 0.1);
 }
 
 // The two estimates behind std reach RESULT.json and come back.
