@@ -1,16 +1,18 @@
 // ChArUco boards through OpenCV's aruco module (contrib 4.6): the layout and its marker bits (for
 // the printable pattern and the renderer), and detection: markers, then the chessboard corners
 // they number (cv::aruco::interpolateCornersCharuco, which places them with cornerSubPix), then
-// goniocal's own sub-pixel refinement (edge model or Förstner, refine.cpp) in a window that fits
-// between the markers; a corner whose window is too small or whose fit fails keeps OpenCV's
-// position, and the detection says how many were refined.
+// goniocal's own sub-pixel refinement (edge model or Förstner, refine.cpp) in the improved board's
+// window with the markers' pixels left out; a corner whose window is too small or whose fit fails
+// keeps OpenCV's position, and the detection says how many were refined.
 #include <algorithm>
+#include <array>
 #include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <nlohmann/json.hpp>
 #include <opencv2/aruco/charuco.hpp>
 #include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
 #include <sstream>
 
 #include "chessboard/detect.h"
@@ -21,6 +23,9 @@
 namespace goniocal::chessboard {
 
 namespace {
+
+// The refinement window's radius at most, pixels (the improved board's limit, detect.cpp).
+constexpr double kMaxRefineRadius = 15.0;
 
 struct NamedDictionary {
   const char* name;
@@ -275,7 +280,7 @@ Detection detect_charuco(const cv::Mat& grey, const cv::Mat& grey8, const Charuc
     return det;
   }
   // The board-to-image homography of the found corners gives each corner its line directions
-  // and its local scale; the edge-model window must stay between the markers.
+  // and its local scale.
   std::vector<cv::Point2f> board_pts;
   for (int id : ids) {
     const cv::Point2d b = board.corner(id);
@@ -284,6 +289,34 @@ Detection detect_charuco(const cv::Mat& grey, const cv::Mat& grey8, const Charuc
   const cv::Mat hm = cv::findHomography(board_pts, corners, 0);
   const cv::Matx33d h = hm.empty() ? cv::Matx33d::eye() : cv::Matx33d(hm);
   const double margin = (1.0 - board.marker_mm / board.square_mm) / 2;  // board units
+  // The markers are left out of the refinement windows (where the homography puts them and where
+  // they were found, widened by a quarter of the white gap around them, at least 2 px), so the
+  // windows reach along the edges past them, as far as on the improved board.
+  cv::Mat usable(grey.size(), CV_8U, cv::Scalar(1));
+  const double side = board.marker_mm / board.square_mm;  // board units
+  const auto leave_out = [&](const std::array<cv::Point2d, 4>& quad) {
+    const cv::Point2d centre = (quad[0] + quad[1] + quad[2] + quad[3]) / 4;
+    double perimeter = 0;
+    for (int i = 0; i < 4; ++i) perimeter += cv::norm(quad[static_cast<std::size_t>((i + 1) % 4)] - quad[static_cast<std::size_t>(i)]);
+    const double grow = std::max(2.0, 0.25 * margin / side * perimeter / 4);  // pixels
+    std::vector<cv::Point> pts;
+    for (const cv::Point2d& q : quad) {
+      const cv::Point2d out = q + (q - centre) * (grow * std::sqrt(2.0) / std::max(1e-9, cv::norm(q - centre)));
+      pts.emplace_back(static_cast<int>(std::lround(out.x)), static_cast<int>(std::lround(out.y)));
+    }
+    cv::fillConvexPoly(usable, pts, cv::Scalar(0));
+  };
+  if (!hm.empty())
+    for (int r = 0; r < board.rows; ++r)
+      for (int c = 0; c < board.cols; ++c) {
+        if (c % 2 == r % 2) continue;  // black square, no marker
+        const cv::Point2d o(c + margin, r + margin);
+        leave_out({apply_homography(h, o), apply_homography(h, o + cv::Point2d(side, 0)),
+                   apply_homography(h, o + cv::Point2d(side, side)), apply_homography(h, o + cv::Point2d(0, side))});
+      }
+  for (const std::vector<cv::Point2f>& m : ours)
+    leave_out({cv::Point2d(m[0]) - cv::Point2d(0.5, 0.5), cv::Point2d(m[1]) - cv::Point2d(0.5, 0.5),
+               cv::Point2d(m[2]) - cv::Point2d(0.5, 0.5), cv::Point2d(m[3]) - cv::Point2d(0.5, 0.5)});
   const bool edge = options.refinement == Refinement::edge_model;
   det.refinement = edge ? "edge-model" : "forstner";
   det.refined_corners = 0;
@@ -296,10 +329,11 @@ Detection detect_charuco(const cv::Mat& grey, const cv::Mat& grey8, const Charuc
       const cv::Point2d p = apply_homography(h, b);
       const cv::Point2d d1 = apply_homography(h, b + cv::Point2d(margin, 0)) - p;
       const cv::Point2d d2 = apply_homography(h, b + cv::Point2d(0, margin)) - p;
-      const double radius = 0.9 * std::min(cv::norm(d1), cv::norm(d2));
+      const double scale = std::min(cv::norm(d1), cv::norm(d2)) / margin;  // pixels per square
+      const double radius = std::min(0.4 * scale, kMaxRefineRadius);
       if (radius >= 3.0) {
-        const RefinedCorner r = edge ? refine_edge_model(grey, c.position, d1, d2, radius)
-                                     : refine_forstner(grey, c.position, radius);
+        const RefinedCorner r = edge ? refine_edge_model(grey, c.position, d1, d2, radius, usable)
+                                     : refine_forstner(grey, c.position, std::min(radius, 0.25 * scale), usable);
         if (r.ok && cv::norm(r.position - c.position) < 1.5) {
           c.position = r.position, c.sigma = r.sigma;
           ++det.refined_corners;

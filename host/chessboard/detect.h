@@ -13,8 +13,8 @@
 //                     fit (blurred X-junction, 7 parameters) with a per-corner uncertainty
 // Plain boards: plain_detect.cpp (the same candidates and refinement, no bars or origin).
 // ChArUco boards: charuco.cpp (OpenCV aruco markers -> interpolateCornersCharuco -> the chosen
-// refinement, edge model or Förstner, where its window fits between the markers). Partly hidden
-// ChArUco boards are `ok` with `partial` set and absolute ids.
+// refinement, edge model or Förstner, with the markers' pixels left out of its window). Partly
+// hidden ChArUco boards are `ok` with `partial` set and absolute ids.
 // Entry point for callers (CLI, the run loop): detect_board(image, parse_board_spec(text)).
 // Pixel centres are at integer coordinates.
 #pragma once

@@ -94,5 +94,10 @@ RefinedCorner refine_forstner(const cv::Mat& grey, cv::Point2d start, double rad
 // are the expected line directions (pixels).
 RefinedCorner refine_edge_model(const cv::Mat& grey, cv::Point2d start, cv::Point2d dir1,
                                 cv::Point2d dir2, double radius);
+// The same two fits on the pixels where `usable` (CV_8U, the image's size) is not 0: ChArUco's
+// markers are left out, so the window can reach along the edges past them.
+RefinedCorner refine_forstner(const cv::Mat& grey, cv::Point2d start, double radius, const cv::Mat& usable);
+RefinedCorner refine_edge_model(const cv::Mat& grey, cv::Point2d start, cv::Point2d dir1, cv::Point2d dir2,
+                                double radius, const cv::Mat& usable);
 
 }  // namespace goniocal::chessboard

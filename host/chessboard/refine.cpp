@@ -31,7 +31,8 @@ struct Sample {
   double x, y, value, weight;
 };
 
-std::vector<Sample> window_samples(const cv::Mat& grey, cv::Point2d centre, double radius) {
+// `usable` (optional, CV_8U of the image's size): pixels where it is 0 are left out.
+std::vector<Sample> window_samples(const cv::Mat& grey, cv::Point2d centre, double radius, const cv::Mat& usable) {
   std::vector<Sample> out;
   int r = static_cast<int>(std::ceil(radius));
   int cx = static_cast<int>(std::lround(centre.x)), cy = static_cast<int>(std::lround(centre.y));
@@ -41,7 +42,8 @@ std::vector<Sample> window_samples(const cv::Mat& grey, cv::Point2d centre, doub
       // A smooth taper to zero at the rim, so that pixels entering or leaving the disc do not
       // pull the centre (the disc is not symmetric about a sub-pixel centre).
       double q = (dx * dx + dy * dy) / (radius * radius);
-      if (q < 1) out.push_back({double(x), double(y), grey.at<double>(y, x), (1 - q) * (1 - q)});
+      if (q < 1 && (usable.empty() || usable.at<uchar>(y, x) != 0))
+        out.push_back({double(x), double(y), grey.at<double>(y, x), (1 - q) * (1 - q)});
     }
   }
   return out;
@@ -96,6 +98,10 @@ double evaluate(const std::vector<Sample>& samples, const Vec& p, Mat* jtj, Vec*
 }  // namespace
 
 RefinedCorner refine_forstner(const cv::Mat& grey, cv::Point2d start, double radius) {
+  return refine_forstner(grey, start, radius, cv::Mat());
+}
+
+RefinedCorner refine_forstner(const cv::Mat& grey, cv::Point2d start, double radius, const cv::Mat& usable) {
   RefinedCorner out;
   cv::Point2d p = start;
   int r = static_cast<int>(std::ceil(radius));
@@ -108,6 +114,7 @@ RefinedCorner refine_forstner(const cv::Mat& grey, cv::Point2d start, double rad
       for (int x = cx - r; x <= cx + r; ++x) {
         double dx = x - p.x, dy = y - p.y;
         if (dx * dx + dy * dy > radius * radius) continue;
+        if (!usable.empty() && usable.at<uchar>(y, x) == 0) continue;
         double w = std::exp(-(dx * dx + dy * dy) / (2 * sigma2));
         double ix = (grey.at<double>(y, x + 1) - grey.at<double>(y, x - 1)) / 2;
         double iy = (grey.at<double>(y + 1, x) - grey.at<double>(y - 1, x)) / 2;
@@ -131,6 +138,11 @@ RefinedCorner refine_forstner(const cv::Mat& grey, cv::Point2d start, double rad
 
 RefinedCorner refine_edge_model(const cv::Mat& grey, cv::Point2d start, cv::Point2d dir1,
                                 cv::Point2d dir2, double radius) {
+  return refine_edge_model(grey, start, dir1, dir2, radius, cv::Mat());
+}
+
+RefinedCorner refine_edge_model(const cv::Mat& grey, cv::Point2d start, cv::Point2d dir1, cv::Point2d dir2,
+                                double radius, const cv::Mat& usable) {
   RefinedCorner out;
   Vec p;
   p[0] = start.x, p[1] = start.y;
@@ -141,7 +153,7 @@ RefinedCorner refine_edge_model(const cv::Mat& grey, cv::Point2d start, cv::Poin
   for (int pass = 0; pass < kPasses; ++pass) {
     cv::Point2d centre(p[0], p[1]);
     if (!inside(grey, centre, radius + 2)) return out;
-    std::vector<Sample> samples = window_samples(grey, centre, radius);
+    std::vector<Sample> samples = window_samples(grey, centre, radius, usable);
     if (samples.size() < 3 * kParams) return out;
     if (pass == 0) {
       // Linear start for the mean and the amplitude (its sign is the junction's polarity).
