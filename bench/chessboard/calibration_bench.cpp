@@ -24,6 +24,7 @@
 //                     [--supersampling N] [--blur SIGMA] [--noise GREY] [--trace]
 // --trace: one line per trial and solver on stderr (error / covariance sigma, error / std).
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -125,6 +126,10 @@ struct ErrorStats {
   std::size_t views = 0, corners_in_views = 0;
   double pair_sum = 0, pair_sq = 0;  // neighbouring corners, same coordinate
   std::size_t pairs = 0;
+  // The error along the radius from the principal point (positive outwards), by radius.
+  static constexpr double kBinPx = 300;
+  std::array<double, 5> radial_sum{}, tangential_sum{};
+  std::array<std::size_t, 5> in_bin{};
 };
 
 }  // namespace
@@ -225,6 +230,13 @@ int main(int argc, char** argv) {
         const cv::Point2d e = views[v].corners[c].position - true_px[v][c];
         errors.push_back(e);
         by_id[views[v].corners[c].id] = e;
+        const cv::Point2d d = true_px[v][c] - cv::Point2d(truth[model::u0], truth[model::v0]);
+        const double radius = std::hypot(d.x, d.y);
+        const auto bin = std::min<std::size_t>(es.in_bin.size() - 1, static_cast<std::size_t>(radius / ErrorStats::kBinPx));
+        if (radius > 0) {
+          es.radial_sum[bin] += e.dot(d) / radius, es.tangential_sum[bin] += (e.y * d.x - e.x * d.y) / radius;
+          es.in_bin[bin] += 1;
+        }
         es.sum2 += e.dot(e), es.n += 1, mean += e;
       }
       const double n = static_cast<double>(views[v].corners.size());
@@ -265,9 +277,18 @@ int main(int argc, char** argv) {
     const double mean_rms = std::sqrt(es.mean2 / (2.0 * static_cast<double>(es.views)));
     const double corners_per_view = static_cast<double>(es.corners_in_views) / static_cast<double>(es.views);
     std::printf("Detector errors (detected - truth), %zu corners: RMS %.4f px per coordinate; RMS of the per-view mean "
-                "%.4f px (%.4f if independent); correlation of neighbouring corners' errors %.3f\n\n",
+                "%.4f px (%.4f if independent); correlation of neighbouring corners' errors %.3f\n",
                 es.n, per_coord, mean_rms, per_coord / std::sqrt(corners_per_view),
                 es.pair_sum / static_cast<double>(es.pairs) / (per_coord * per_coord));
+    std::printf("Mean detector error along the radius from the principal point (outwards +) / across it, by radius:");
+    for (std::size_t b = 0; b < es.in_bin.size(); ++b) {
+      if (es.in_bin[b] == 0) continue;
+      const double n = static_cast<double>(es.in_bin[b]);
+      std::printf(" %s%.0f px: %+.4f / %+.4f (+- %.4f, %zu)", b + 1 == es.in_bin.size() ? ">" : "<",
+                  (static_cast<double>(b) + (b + 1 == es.in_bin.size() ? 0 : 1)) * ErrorStats::kBinPx, es.radial_sum[b] / n,
+                  es.tangential_sum[b] / n, per_coord / std::sqrt(n), es.in_bin[b]);
+    }
+    std::printf("\n\n");
   } else {
     std::printf("%d trials of %d views, true corners + iid Gaussian noise %.4g px per coordinate (no renders), %.0f s\n\n",
                 trials, n_views, noise_only, seconds);
