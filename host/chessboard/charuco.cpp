@@ -213,13 +213,7 @@ std::string charuco_pdf(const CharucoBoard& board, PageSize page) { return drawi
 std::string charuco_json(const CharucoBoard& board, PageSize page) {
   const PageDrawing paged = charuco_drawing(board, page);
   const cv::Ptr<cv::aruco::CharucoBoard> cvb = opencv_board(board);
-  nlohmann::ordered_json j;
-  j["format"] = "goniocal-chessboard-pattern";
-  j["version"] = 1;
-  j["kind"] = "charuco";
-  j["units"] = "mm, SVG frame: origin at the page's top-left corner, x right, y down";
-  j["cols"] = board.cols;
-  j["rows"] = board.rows;
+  nlohmann::ordered_json j = pattern_json_head("charuco", board.cols, board.rows);
   j["square_mm"] = board.square_mm;
   j["marker_mm"] = board.marker_mm;
   j["dictionary"] = board.dictionary;

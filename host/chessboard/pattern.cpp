@@ -213,15 +213,20 @@ PageDrawing page_drawing(const PagedBoard& paged) {
 
 std::string pattern_svg(const PagedBoard& paged) { return drawing_svg(page_drawing(paged)); }
 
-std::string pattern_json(const PagedBoard& paged) {
-  const ImprovedBoard& b = paged.board;
+nlohmann::ordered_json pattern_json_head(const std::string& kind, int cols, int rows) {
   nlohmann::ordered_json j;
   j["format"] = "goniocal-chessboard-pattern";
   j["version"] = 1;
-  j["kind"] = "improved";
+  j["kind"] = kind;
   j["units"] = "mm, SVG frame: origin at the page's top-left corner, x right, y down";
-  j["cols"] = b.cols;
-  j["rows"] = b.rows;
+  j["cols"] = cols;
+  j["rows"] = rows;
+  return j;
+}
+
+std::string pattern_json(const PagedBoard& paged) {
+  const ImprovedBoard& b = paged.board;
+  nlohmann::ordered_json j = pattern_json_head("improved", b.cols, b.rows);
   j["inner_cols"] = b.inner_cols();
   j["inner_rows"] = b.inner_rows();
   j["square_mm"] = b.square_mm;

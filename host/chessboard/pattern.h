@@ -23,6 +23,7 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json_fwd.hpp>
 #include <opencv2/core/types.hpp>
 
 namespace goniocal::chessboard {
@@ -166,6 +167,10 @@ struct PageDrawing {
 // SVG with viewBox and size in millimetres; one-page PDF 1.4 of the same size (points, y up).
 std::string drawing_svg(const PageDrawing& drawing);
 std::string drawing_pdf(const PageDrawing& drawing);
+
+// The keys every pattern JSON (board.json) starts with: format, version, kind, units, and the
+// board's columns and rows of squares.
+nlohmann::ordered_json pattern_json_head(const std::string& kind, int cols, int rows);
 
 PageDrawing page_drawing(const PagedBoard& paged);
 std::string pattern_svg(const PagedBoard& paged);
