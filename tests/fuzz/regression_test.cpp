@@ -208,8 +208,9 @@ TEST(SceneRegression, PointIdsAreNonEmptyAndDistinct) {
 namespace sim {
 namespace {
 
-// Found by fuzz.plant_config's first run: a "camera" that is not an object was iterated as one,
-// and nlohmann's invalid_iterator escaped (no file, no key named).
+// Found by a hand-made input while checking what fuzz.plant_config reaches (its runs came after
+// the fix): a "camera" that is not an object was iterated as one, and nlohmann's
+// invalid_iterator escaped (no file, no key named).
 TEST(PlantConfigRegression, CameraThatIsNotAnObjectNamesFileAndKey) {
   TempDir dir;
   for (const char* text : {R"({"camera": 5})", R"({"camera": [1]})"}) {
