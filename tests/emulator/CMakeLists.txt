@@ -5,7 +5,7 @@ if(NOT TARGET goniocal_rig OR NOT TARGET goniocal-emulator)
 endif()
 goniocal_add_gtest(emulator_hil_tests emulator
   SOURCES hil_test.cpp
-  LIBS goniocal_rig nlohmann_json::nlohmann_json
+  LIBS goniocal_rig goniocal_test_support nlohmann_json::nlohmann_json
   TIMEOUT 120)
 target_compile_definitions(emulator_hil_tests PRIVATE GONIOCAL_EMULATOR="$<TARGET_FILE:goniocal-emulator>")
 add_dependencies(emulator_hil_tests goniocal-emulator)

@@ -1,24 +1,26 @@
 // Starts goniocal-emulator as a child process for hardware-in-the-loop tests: the host talks to
 // it over the real pty it prints; faults go in through its control socket. The child is ended
-// (SIGTERM, by its pid) when this object goes away.
+// when this object goes away.
 #pragma once
 
 #include <signal.h>
 #include <sys/socket.h>
 #include <sys/stat.h>
 #include <sys/un.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <gtest/gtest.h>
 
-#include <cstdio>
+#include <chrono>
 #include <cstring>
 #include <fstream>
+#include <memory>
 #include <sstream>
 #include <stdexcept>
 #include <string>
 #include <vector>
+
+#include "child_process.h"
 
 namespace goniocal::emulator_test {
 
@@ -59,38 +61,20 @@ class EmulatorProcess {
     std::vector<std::string> args = {GONIOCAL_EMULATOR, "--speed", "max", "--control", control_,
                                      "--ground-truth", ground_truth_};
     args.insert(args.end(), extra_args.begin(), extra_args.end());
-    int out[2];
-    if (::pipe(out) != 0) throw std::runtime_error("pipe failed");
-    pid_ = ::fork();
-    if (pid_ == 0) {
-      ::dup2(out[1], 1);
-      ::close(out[0]);
-      std::vector<char*> argv;
-      for (std::string& a : args) argv.push_back(a.data());
-      argv.push_back(nullptr);
-      ::execv(argv[0], argv.data());
-      std::_Exit(127);
+    process_ = std::make_unique<testing::ChildProcess>(args);
+    if (!process_->wait_for_line("ready", std::chrono::seconds(60)))
+      throw std::runtime_error("the emulator did not print ready");
+    for (const std::string& line : process_->lines()) {
+      if (line.rfind("pty ", 0) == 0) pty_ = line.substr(4);
+      if (line.rfind("tcp ", 0) == 0) tcp_ = "tcp://" + line.substr(4);
     }
-    ::close(out[1]);
-    FILE* stream = ::fdopen(out[0], "r");
-    char line[512];
-    while (std::fgets(line, sizeof line, stream) != nullptr) {
-      std::string text(line);
-      if (!text.empty() && text.back() == '\n') text.pop_back();
-      if (text.rfind("pty ", 0) == 0) pty_ = text.substr(4);
-      if (text.rfind("tcp ", 0) == 0) tcp_ = "tcp://" + text.substr(4);
-      if (text == "ready") break;
-    }
-    stdout_ = stream;
     if (pty_.empty() && tcp_.empty()) throw std::runtime_error("the emulator printed no endpoint");
   }
+  // SIGTERM first, so the emulator ends as it would for a person (and a sanitizer's exit checks
+  // run); ChildProcess kills it if it has not ended in 5 s.
   ~EmulatorProcess() {
-    if (pid_ > 0) {
-      ::kill(pid_, SIGTERM);
-      int status = 0;
-      ::waitpid(pid_, &status, 0);
-    }
-    if (stdout_ != nullptr) std::fclose(stdout_);
+    process_->kill(SIGTERM);
+    process_->wait(std::chrono::seconds(5));
   }
   EmulatorProcess(const EmulatorProcess&) = delete;
   EmulatorProcess& operator=(const EmulatorProcess&) = delete;
@@ -124,8 +108,7 @@ class EmulatorProcess {
 
  private:
   static inline int counter_ = 0;
-  pid_t pid_ = -1;
-  FILE* stdout_ = nullptr;
+  std::unique_ptr<testing::ChildProcess> process_;
   std::string pty_, tcp_, control_, ground_truth_;
 };
 

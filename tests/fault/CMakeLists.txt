@@ -22,7 +22,7 @@ endforeach()
 
 # Firmware safety through the protocol, against goniocal-emulator alone (no camera, no port lock).
 goniocal_add_gtest(fault_firmware_safety_test fault SOURCES firmware_safety_test.cpp
-  LIBS goniocal_rig nlohmann_json::nlohmann_json TIMEOUT 120)
+  LIBS goniocal_rig goniocal_test_support nlohmann_json::nlohmann_json TIMEOUT 120)
 target_compile_definitions(fault_firmware_safety_test PRIVATE GONIOCAL_EMULATOR="$<TARGET_FILE:goniocal-emulator>")
 target_include_directories(fault_firmware_safety_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/emulator)
 add_dependencies(fault_firmware_safety_test goniocal-emulator)
