@@ -4,7 +4,10 @@
 //   goniocal-rig-emulator [--plant FILE] [--scene FILE] [--truth-out FILE] [--ground-truth FILE]
 //                         [--control SOCKET] [--speed X|max] [--seed N] [--camera-drop P]
 //                         [--camera-serial S] [--inject CMD]... [--inject-at SECONDS CMD]...
+//                         [--inject-after WALL_SECONDS CMD]...
 //
+// --inject-at is the firmware's virtual time, --inject-after wall-clock time since start (as in
+// goniocal-emulator; both take the firmware and plant's commands).
 // Prints, one per line: "pty /dev/pts/N", "camera aravis:<device id>", "control SOCKET" (if
 // given), "truth FILE" (if given), then "ready". Control commands: those of goniocal-emulator,
 // plus "led ID|off", "camera-drop P", "camera-vanish", "camera-status".
@@ -32,7 +35,7 @@ void on_signal(int) {
                "goniocal-rig-emulator: %s\n"
                "usage: goniocal-rig-emulator [--plant FILE] [--scene FILE] [--truth-out FILE] [--ground-truth FILE]\n"
                "         [--control SOCKET] [--speed X|max] [--seed N] [--camera-drop P] [--camera-serial S]\n"
-               "         [--inject CMD]... [--inject-at SECONDS CMD]...\n",
+               "         [--inject CMD]... [--inject-at VIRTUAL_SECONDS CMD]... [--inject-after WALL_SECONDS CMD]...\n",
                why.c_str());
   std::exit(2);
 }
@@ -51,7 +54,7 @@ int main(int argc, char** argv) {
   goniocal::emulation::VirtualCameraOptions camera;
   std::string plant, scene_path, truth_out, control;
   std::vector<std::string> injections;
-  std::vector<std::pair<double, std::string>> timed;
+  std::vector<std::pair<double, std::string>> timed, timed_real;
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
     auto value = [&]() -> const char* {
@@ -75,6 +78,9 @@ int main(int argc, char** argv) {
     else if (arg == "--inject-at") {
       const double at = number(arg, value());
       timed.emplace_back(at, value());
+    } else if (arg == "--inject-after") {
+      const double at = number(arg, value());
+      timed_real.emplace_back(at, value());
     } else if (arg == "--help" || arg == "-h") usage("the emulated rig: firmware, table and camera");
     else usage("unknown argument '" + arg + "'");
   }
@@ -88,6 +94,7 @@ int main(int argc, char** argv) {
       if (reply.rfind("ok", 0) != 0) usage("--inject '" + cmd + "': " + reply);
     }
     for (const auto& [at, cmd] : timed) rig.emulator().command_at(at, cmd);
+    for (const auto& [at, cmd] : timed_real) rig.emulator().command_after(at, cmd);
     if (!control.empty()) rig.serve_control(control);
     if (!truth_out.empty()) goniocal::calib::write_result_json(truth_out, rig.truth());
     std::printf("pty %s\n", rig.emulator().pty_path().c_str());
