@@ -2,6 +2,8 @@
 // chessboard calibrate, and their answers to bad input.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -111,7 +113,10 @@ TEST_F(Cli, CalibrateWritesTheSolverResultKeys) {
   EXPECT_EQ(j["model"], "zhang");
   EXPECT_NEAR(j["intrinsics"]["ax"].get<double>(), 700, 3);
   EXPECT_TRUE(j["std"]["ax"].is_number());  // from the bundle adjustment's covariance
-  EXPECT_EQ(j["held"], nlohmann::json::array({"b1", "b2"}));
+  // b1 is held unless --free-b; b2 is tried free by default and held only when the views
+  // cannot separate it (the degeneracy test).
+  const auto held = j["held"].get<std::vector<std::string>>();
+  EXPECT_NE(std::find(held.begin(), held.end(), "b1"), held.end()) << j["held"];
   EXPECT_TRUE(j.contains("residuals"));
   EXPECT_TRUE(j.contains("rms_px"));
   EXPECT_TRUE(fs::exists(dir / "cam.yaml"));

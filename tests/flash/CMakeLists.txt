@@ -17,6 +17,9 @@ endif()
 
 goniocal_add_gtest(flash_image_test flash SOURCES firmware_image_test.cpp entry_sequence_test.cpp LIBS goniocal_flash goniocal_protocol)
 target_compile_definitions(flash_image_test PRIVATE TINY_FIRMWARE_DIR="${tiny_dir}")
+if(TARGET flash_tiny_firmware)
+  add_dependencies(flash_image_test flash_tiny_firmware)  # it reads the three images
+endif()
 goniocal_add_gtest(flash_rom_model_test flash SOURCES rom_model_test.cpp LIBS goniocal_stm32rom)
 
 if(NOT STM32FLASH)
