@@ -263,8 +263,15 @@ TEST(RunEndToEnd, ARigFaultStopsTheRunWithInstructionsAndKeepsTheJournal) {
   expect_fault_stop({"--inject-at", "20", "estop on"});  // virtual time: mid-grid at any speed
 }
 
+// Wall-clock time: the E-stop comes during the run, or on a slow machine (a sanitizer build)
+// before the run has started; either way the run stops for a person, where without the
+// injection it would complete.
 TEST(RunEndToEnd, AWallClockInjectionOfTheRigEmulatorFiresToo) {
-  expect_fault_stop({"--inject-after", "1.5", "estop on"});  // the run takes longer than 1.5 s
+  TempDir dir;
+  testing::EmulatedRigProcess rig(dir, {"--inject-after", "1.5", "estop on"});
+  auto r = run_command(with(rig.run_args((dir / "run").string()), kGrid), 600s);
+  EXPECT_EQ(r.exit_code, 7) << r.out << r.err;
+  EXPECT_NE(r.err.find("emergency stop"), std::string::npos) << r.err;
 }
 
 }  // namespace

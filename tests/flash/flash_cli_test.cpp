@@ -2,6 +2,7 @@
 // Debian's stm32flash, a client we did not write.
 #include <gtest/gtest.h>
 
+#include <cstdlib>
 #include <fstream>
 #include <nlohmann/json.hpp>
 
@@ -182,7 +183,12 @@ TEST_F(FlashCli, DtrRtsSequenceIsPlayedThroughLibserialport) {
   start_rom();
   const auto log = dir_ / "lines.log";
   const FirmwareImage img = with_record(tiny_);
-  auto r = run_command({"env", "LD_PRELOAD=" + std::string(GONIOCAL_SERIALPORT_SHIM), "GONIOCAL_SHIM_PORT=/dev/ttyGONIOCALF0",
+  // The shim (built without sanitizers) is preloaded ahead of an ASan build's runtime: tell ASan
+  // that is intended, keeping the options the test preset set.
+  const char* asan_options = std::getenv("ASAN_OPTIONS");
+  const std::string asan = std::string("ASAN_OPTIONS=") + (asan_options ? std::string(asan_options) + ":" : "") +
+                           "verify_asan_link_order=0";
+  auto r = run_command({"env", "LD_PRELOAD=" + std::string(GONIOCAL_SERIALPORT_SHIM), asan, "GONIOCAL_SHIM_PORT=/dev/ttyGONIOCALF0",
                         "GONIOCAL_SHIM_TARGET=" + pty_, "GONIOCAL_SHIM_LINES_LOG=" + log.string(), GONIOCAL_CLI, "flash",
                         image("fw.bin", img).string(), "--port", "serial:/dev/ttyGONIOCALF0", "--lines",
                         "-rts&dtr,rts:-dtr", "--bootloader-parity", "none", "--no-confirm"},
