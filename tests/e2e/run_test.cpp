@@ -240,11 +240,9 @@ TEST(RunEndToEnd, ADryRunPrintsThePlanAndMovesNothing) {
   EXPECT_NE(r.out.find("expected uncertainty at 0.060 px centroid noise: ax 0.1"), std::string::npos) << r.out;
 }
 
-// A rig fault mid-run (the emulated E-stop, injected by `injection`) stops the run with exit 7
-// and the resume instruction, and keeps the journal and the session's stats.
-void expect_fault_stop(const std::vector<std::string>& injection) {
+TEST(RunEndToEnd, ARigFaultStopsTheRunWithInstructionsAndKeepsTheJournal) {
   TempDir dir;
-  testing::EmulatedRigProcess rig(dir, injection);
+  testing::EmulatedRigProcess rig(dir, {"--inject-at", "20", "estop on"});  // virtual time: mid-grid at any speed
   auto r = run_command(with(rig.run_args((dir / "run").string()), kGrid), 600s);
   EXPECT_EQ(r.exit_code, 7) << r.out << r.err;
   EXPECT_NE(r.err.find("--resume"), std::string::npos) << r.err;
@@ -257,10 +255,6 @@ void expect_fault_stop(const std::vector<std::string>& injection) {
   EXPECT_EQ(stats["sessions"][0]["ended"], "stopped");
   EXPECT_NE(stats["sessions"][0]["reason"].get<std::string>().find("--resume"), std::string::npos);
   EXPECT_EQ(stats["sessions"][0]["positions_measured"].get<size_t>(), journal.observations.size());
-}
-
-TEST(RunEndToEnd, ARigFaultStopsTheRunWithInstructionsAndKeepsTheJournal) {
-  expect_fault_stop({"--inject-at", "20", "estop on"});  // virtual time: mid-grid at any speed
 }
 
 // Wall-clock time: the E-stop comes during the run, or on a slow machine (a sanitizer build)
