@@ -17,6 +17,17 @@ option(GONIOCAL_FUZZ "Build libFuzzer targets (needs clang)" OFF)
 option(GONIOCAL_BENCH "Build the benchmarks in bench/ (the sanitizer presets leave them out)" ON)
 set(GONIOCAL_SANITIZE "" CACHE STRING "Sanitizers for the host build, e.g. address,undefined or thread")
 
+# ccache, when installed: its cache lives outside the tree (~/.cache/ccache), keyed on paths relative
+# to the source directory, so a fresh clone (CI) reuses what an earlier clone compiled.
+option(GONIOCAL_CCACHE "Compile through ccache when it is installed" ON)
+find_program(GONIOCAL_CCACHE_PROGRAM ccache)
+if(GONIOCAL_CCACHE AND GONIOCAL_CCACHE_PROGRAM AND NOT CMAKE_C_COMPILER_LAUNCHER)
+  set(_goniocal_launcher ${CMAKE_COMMAND} -E env CCACHE_BASEDIR=${CMAKE_SOURCE_DIR} CCACHE_NOHASHDIR=1
+      CCACHE_SLOPPINESS=include_file_mtime,include_file_ctime,time_macros ${GONIOCAL_CCACHE_PROGRAM})
+  set(CMAKE_C_COMPILER_LAUNCHER ${_goniocal_launcher})
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${_goniocal_launcher})
+endif()
+
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(GoniocalWarnings)
 
