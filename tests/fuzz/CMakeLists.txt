@@ -34,6 +34,12 @@ foreach(module vision chessboard transport)
 endforeach()
 
 include(ExternalProject)
+# The outer build's compiler launcher (ccache, see the top-level CMakeLists.txt) for the clang build too.
+set(fuzz_launcher)
+if(CMAKE_CXX_COMPILER_LAUNCHER)
+  list(JOIN CMAKE_CXX_COMPILER_LAUNCHER "|" launcher)
+  set(fuzz_launcher -DCMAKE_C_COMPILER_LAUNCHER=${launcher} -DCMAKE_CXX_COMPILER_LAUNCHER=${launcher})
+endif()
 set(fuzz_binary_dir ${CMAKE_BINARY_DIR}/fuzz-clang)
 set(fuzz_binaries)
 foreach(entry IN LISTS GONIOCAL_FUZZ_TARGETS)
@@ -49,6 +55,9 @@ ExternalProject_Add(goniocal_fuzz_targets
     -DCMAKE_C_COMPILER=${GONIOCAL_CLANG}
     -DCMAKE_CXX_COMPILER=${GONIOCAL_CLANGXX}
     -DCMAKE_BUILD_TYPE=RelWithDebInfo
+    "-DCMAKE_C_FLAGS_RELWITHDEBINFO=${CMAKE_C_FLAGS_RELWITHDEBINFO}"
+    "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=${CMAKE_CXX_FLAGS_RELWITHDEBINFO}"
+    ${fuzz_launcher}
     -DGONIOCAL_WERROR=${GONIOCAL_WERROR}
     ${module_sources}
   LIST_SEPARATOR |
