@@ -55,6 +55,8 @@ ObservationSet parse_observations_csv(std::string_view text, const std::string& 
   std::map<std::tuple<std::string, double, double>, size_t> seen;
   size_t line_number = 0;
   size_t pos = 0;
+  // A spreadsheet's "CSV UTF-8" starts with a byte-order mark: it is no part of the header.
+  if (text.substr(0, 3) == "\xEF\xBB\xBF") pos = 3;
   while (pos <= text.size()) {
     size_t end = text.find('\n', pos);
     if (end == std::string_view::npos) end = text.size();

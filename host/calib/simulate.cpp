@@ -15,11 +15,20 @@ model::Intrinsics published_intrinsics() {
 
 CameraSpec published_camera() { return CameraSpec{2048, 2048, 5.5, 25.0}; }
 
+size_t AngleGrid::count() const {
+  if (!std::isfinite(min_deg) || !std::isfinite(max_deg) || !std::isfinite(step_deg) || !(step_deg > 0) ||
+      max_deg < min_deg)
+    throw Error(ErrorKind::usage, "angle grid: need finite numbers, step > 0 and max >= min");
+  const double n = std::floor((max_deg - min_deg) / step_deg + 1e-9);
+  if (n >= 1e9) throw Error(ErrorKind::usage, "angle grid: more than a billion angles per axis");
+  return static_cast<size_t>(n) + 1;
+}
+
 std::vector<double> AngleGrid::values() const {
-  if (!(step_deg > 0) || max_deg < min_deg) throw Error(ErrorKind::usage, "angle grid: need step > 0 and max >= min");
+  const size_t n = count();
   std::vector<double> out;
-  const int n = static_cast<int>(std::floor((max_deg - min_deg) / step_deg + 1e-9));
-  for (int i = 0; i <= n; ++i) out.push_back(min_deg + step_deg * i);
+  out.reserve(n);
+  for (size_t i = 0; i < n; ++i) out.push_back(min_deg + step_deg * static_cast<double>(i));
   return out;
 }
 
@@ -48,9 +57,13 @@ Simulation simulate(const SimulationConfig& c) {
                                    .toRotationMatrix();
   const Eigen::Vector3d t_m = c.t_rc_mm / 1000.0;
   const auto psis = c.psi.values(), phis = c.phi.values();
+  const size_t total = c.points.size() * psis.size() * phis.size();
+  size_t done = 0;
   for (const auto& point : c.points) {
     const Eigen::Vector3d p_r0 = point.direction.normalized() * point.distance_m;
     for (double psi : psis) {
+      if (c.progress) c.progress(done, total);  // before the row: a long first row shows too
+      done += phis.size();
       for (double phi : phis) {
         const Eigen::Vector3d p_c = r_rc * model::table_rotation(psi * kDeg, phi * kDeg) * p_r0 + t_m;
         double uv[2];
@@ -70,6 +83,7 @@ Simulation simulate(const SimulationConfig& c) {
       }
     }
   }
+  if (c.progress) c.progress(total, total);
   std::uniform_real_distribution<double> uniform(0.0, 1.0);
   for (int k = 0; k < c.outliers && !sim.observations.empty(); ++k) {
     auto& o = sim.observations[static_cast<size_t>(uniform(rng) * static_cast<double>(sim.observations.size())) %

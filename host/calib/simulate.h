@@ -5,6 +5,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -26,6 +27,7 @@ struct SimulatedPoint {
 struct AngleGrid {
   double min_deg = -12, max_deg = 12, step_deg = 1;
   std::vector<double> values() const;
+  size_t count() const;  // values().size(), without making them; throws as values() does
 };
 
 struct SimulationConfig {
@@ -39,6 +41,8 @@ struct SimulationConfig {
   double encoder_noise_arcsec = 0;   // per axis, Gaussian, on the reported angles
   int outliers = 0;                  // observations displaced by 3..10 px
   uint64_t seed = 1;
+  // Called after each outer-axis row with the grid positions done and their total.
+  std::function<void(size_t done, size_t total)> progress;
 };
 
 struct Simulation {

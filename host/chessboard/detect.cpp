@@ -20,6 +20,7 @@
 #include <sstream>
 
 #include "chessboard/detect_steps.h"
+#include "io/captured_stderr.h"
 #include "io/error.h"
 
 namespace goniocal::chessboard {
@@ -432,9 +433,12 @@ cv::Mat load_grey_image(const std::filesystem::path& path) {
   if (std::filesystem::file_size(path, ec) == 0) {
     throw Error(ErrorKind::bad_input, path.string() + ": empty file, not an image");
   }
-  cv::Mat image = cv::imread(path.string(), cv::IMREAD_ANYDEPTH | cv::IMREAD_GRAYSCALE);
+  cv::Mat image;
+  // Decoders print their own complaints ("libpng error: ..."): they go into our one message.
+  const std::string said =
+      io::capture_stderr([&] { image = cv::imread(path.string(), cv::IMREAD_ANYDEPTH | cv::IMREAD_GRAYSCALE); });
   if (image.empty()) {
-    throw Error(ErrorKind::bad_input, path.string() + ": not an image OpenCV can read");
+    throw Error(ErrorKind::bad_input, path.string() + ": not an image OpenCV can read" + (said.empty() ? "" : ": " + said));
   }
   if (image.depth() != CV_8U && image.depth() != CV_16U) {
     throw Error(ErrorKind::bad_input, path.string() + ": only 8- and 16-bit grey images are supported");

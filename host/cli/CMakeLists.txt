@@ -1,5 +1,5 @@
 # The `goniocal` executable. Each area adds its <area>_commands.cpp here and links its module.
-add_executable(goniocal main.cpp version_command.cpp)
+add_executable(goniocal main.cpp style.cpp version_command.cpp)
 target_compile_definitions(goniocal PRIVATE GONIOCAL_VERSION="${PROJECT_VERSION}")
 target_link_libraries(goniocal PRIVATE goniocal_io CLI11::CLI11)
 goniocal_warnings(goniocal)

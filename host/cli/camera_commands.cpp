@@ -9,7 +9,7 @@
 
 #include "camera/camera.h"
 #include "cli/commands.h"
-#include "io/atomic_file.h"
+#include "cli/style.h"
 #include "io/error.h"
 #include "vision/image_file.h"
 #include "vision/spot.h"
@@ -23,6 +23,7 @@ void add_cameras_command(CLI::App& app, int& exit_code) {
   auto json = std::make_shared<bool>(false);
   auto* cmd = app.add_subcommand("cameras", "List the cameras Aravis (GigE Vision, USB3 Vision) and V4L2 can see");
   cmd->add_flag("--json", *json, "print a JSON array of {backend, id, vendor, model, serial, address, protocol, hardware_trigger, note}");
+  examples(cmd, {"goniocal cameras", "goniocal cameras --json"});
   cmd->callback([json, &exit_code] {
     const std::vector<camera::CameraInfo> cameras = camera::list_cameras();
     if (*json) {
@@ -58,11 +59,15 @@ void add_spot_command(CLI::App& app, int& exit_code) {
                                          "integer coordinates), peak, SNR, size and flags");
   cmd->add_option("images", opts->images, "PNG, TIFF or PGM files, 8 or 16 bits, monochrome")->required();
   cmd->add_flag("--json", opts->json, "print a JSON array of {image, u, v, peak, snr, size, flags}");
-  cmd->add_option("-o,--output", opts->output, "also write the JSON array to this file");
+  cmd->add_option("-o,--output", opts->output, "also write the JSON array to this file (-: stdout, instead of the text)");
   cmd->add_option("--estimator", opts->estimator, "centroid (the method's thresholded centroid), iwc or gaussian")
-      ->capture_default_str();
-  cmd->add_option("--min-snr", opts->min_snr, "smallest peak/noise accepted as a spot")->capture_default_str();
-  cmd->add_option("--full-scale", opts->full_scale, "saturation level in DN (default: 255 or 65535 by pixel type)");
+      ->capture_default_str()
+      ->check(CLI::IsMember({"centroid", "iwc", "gaussian"}));
+  cmd->add_option("--min-snr", opts->min_snr, "smallest peak/noise accepted as a spot")->capture_default_str()->check(positive());
+  shown_default(cmd->add_option("--full-scale", opts->full_scale, "saturation level in DN")->check(CLI::Range(1, 65535)),
+                "255 or 65535 by pixel type");
+  examples(cmd, {"goniocal spot frame.png", "goniocal spot frames/*.png --json --estimator gaussian",
+                 "goniocal spot frames/*.png -o spots.json"});
   cmd->callback([opts, &exit_code] {
     vision::SpotOptions options;
     options.estimator = vision::spot_estimator_from_string(opts->estimator);
@@ -77,7 +82,7 @@ void add_spot_command(CLI::App& app, int& exit_code) {
       const vision::SpotResult r = vision::find_spot(image, options);
       records.push_back({{"image", path}, {"u", number_or_null(r.u)}, {"v", number_or_null(r.v)},
                          {"peak", r.peak}, {"snr", r.snr}, {"size", r.size}, {"flags", vision::spot_flag_names(r.flags)}});
-      if (!opts->json) {
+      if (!opts->json && !is_stdout(opts->output)) {
         std::string flags;
         for (const auto& f : vision::spot_flag_names(r.flags)) flags += " " + f;
         if (r.has_centre())
@@ -87,8 +92,8 @@ void add_spot_command(CLI::App& app, int& exit_code) {
           std::printf("%s: no centre:%s\n", path.c_str(), flags.c_str());
       }
     }
-    if (opts->json) std::printf("%s\n", records.dump(2).c_str());
-    if (!opts->output.empty()) io::write_file_atomically(opts->output, records.dump(2) + "\n");
+    if (opts->json && !is_stdout(opts->output)) std::printf("%s\n", records.dump(2).c_str());
+    if (!opts->output.empty()) write_output(opts->output, records.dump(2) + "\n");
     exit_code = 0;
   });
 }

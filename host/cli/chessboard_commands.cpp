@@ -12,6 +12,7 @@
 #include "chessboard/detect.h"
 #include "chessboard/pattern.h"
 #include "cli/commands.h"
+#include "cli/style.h"
 #include "io/atomic_file.h"
 #include "io/error.h"
 #include "report/report.h"
@@ -40,14 +41,19 @@ void add_pattern_command(CLI::App& app, int& exit_code) {
   cmd->add_option("--cols", opts->cols, "squares along the board's width (line L runs along it)")
       ->capture_default_str();
   cmd->add_option("--square-mm", opts->square_mm, "side of one square in millimetres")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(positive());
   cmd->add_option("--page", opts->page, "A3, A4 or WIDTHxHEIGHT in mm (turned to fit)")
       ->capture_default_str();
   cmd->add_flag("--pdf", opts->pdf, "also write a PDF beside the SVG (the same drawing and page)");
   cmd->add_option("--charuco", opts->charuco,
                   "write a ChArUco board instead: COLSxROWS:SQUARE_MM:MARKER_MM[:DICT] (squares; DICT e.g. "
                   "DICT_4X4_50, the default); corner ids as OpenCV numbers them");
+  examples(cmd, {"goniocal pattern -o board.svg --pdf              # 6x5 squares of 40 mm on A3",
+                 "goniocal pattern -o small.svg --cols 9 --rows 7 --square-mm 20 --page A4",
+                 "goniocal pattern -o charuco.svg --charuco 8x6:30:22"});
   cmd->callback([opts, &exit_code] {
+    refuse_stdout(opts->output, "-o", "pattern writes board.json (and the PDF) beside the SVG");
     // Both kinds of board go through one drawing: the SVG, the PDF and the JSON beside them.
     const chessboard::PageSize page = chessboard::parse_page_size(opts->page);
     chessboard::PageDrawing drawing;
@@ -147,8 +153,10 @@ void add_detect_command(CLI::App& parent, int& exit_code) {
       ->capture_default_str();
   cmd->add_option("--refinement", opts->refinement, "sub-pixel method: edge or forstner")
       ->capture_default_str();
-  cmd->add_option("-o,--output", opts->output, "write the JSON here instead of stdout");
+  cmd->add_option("-o,--output", opts->output, "write the JSON here instead of stdout (-: stdout)");
   cmd->add_flag("--json", opts->json, "print JSON (always when -o is given)");
+  examples(cmd, {"goniocal chessboard detect img*.png", "goniocal chessboard detect left*.jpg --board plain:9x6 --json",
+                 "goniocal chessboard detect img*.png -o corners.json"});
   cmd->callback([opts, &exit_code] {
     chessboard::BoardSpec board = chessboard::parse_board_spec(opts->board);
     chessboard::DetectorOptions options;
@@ -181,7 +189,7 @@ void add_detect_command(CLI::App& parent, int& exit_code) {
     }
     std::string text = all.dump(2) + "\n";
     if (!opts->output.empty()) {
-      io::write_file_atomically(opts->output, text);
+      write_output(opts->output, text);
     } else if (opts->json) {
       std::fputs(text.c_str(), stdout);
     }
@@ -199,6 +207,7 @@ void add_chessboard_commands(CLI::App& app, int& exit_code) {
   chessboard->require_subcommand(1);
   add_detect_command(*chessboard, exit_code);
   add_calibrate_command(*chessboard, exit_code);
+  examples(chessboard, {"goniocal chessboard detect img*.png", "goniocal chessboard calibrate img*.png -o RESULT.json"});
 }
 
 }  // namespace goniocal::cli
@@ -231,14 +240,19 @@ void add_calibrate_command(CLI::App& parent, int& exit_code) {
       ->capture_default_str();
   cmd->add_flag("--free-b", opts->free_b,
                 "ceres: try b1 and b2 free (each held when the views cannot separate it from the other parameters)");
-  cmd->add_option("--report", opts->report, "directory for the plots and report.md (default: report/ beside RESULT.json)");
+  shown_default(cmd->add_option("--report", opts->report, "directory for the plots and report.md"), "report/ beside -o");
   cmd->add_flag("--no-report", opts->no_report, "write no plots");
-  cmd->add_option("--pixel-pitch-um", opts->pixel_pitch_um, "pixel pitch, for RESULT.json's camera (optional)");
-  cmd->add_option("--focal-mm", opts->focal_mm, "nominal focal length, for RESULT.json's camera (optional)");
+  cmd->add_option("--pixel-pitch-um", opts->pixel_pitch_um, "pixel pitch, for RESULT.json's camera (optional)")
+      ->check(positive());
+  cmd->add_option("--focal-mm", opts->focal_mm, "nominal focal length, for RESULT.json's camera (optional)")
+      ->check(positive());
   cmd->add_option("--export-opencv", opts->export_opencv, "also write an OpenCV FileStorage YAML");
   cmd->add_option("--export-mrcal", opts->export_mrcal, "also write a mrcal .cameramodel");
   cmd->add_flag("--json", opts->json, "print RESULT.json to stdout too");
+  examples(cmd, {"goniocal chessboard calibrate img*.png -o RESULT.json",
+                 "goniocal chessboard calibrate left*.jpg --board plain:9x6:25 -o RESULT.json --export-opencv camera.yaml"});
   cmd->callback([opts, &exit_code] {
+    refuse_stdout(opts->output, "-o", "calibrate writes the report and exports beside RESULT.json (--json prints it)");
     chessboard::BoardSpec board = chessboard::parse_board_spec(opts->board);
     chessboard::ZhangOptions options;
     options.solver = chessboard::parse_zhang_solver(opts->solver);

@@ -7,10 +7,12 @@
 
 #include "cli/commands.h"
 #include "cli/rig_options.h"
+#include "cli/style.h"
 #include "flash/entry_sequence.h"
 #include "flash/flasher.h"
 #include "io/error.h"
 #include "io/progress.h"
+#include "io/verbosity.h"
 #include "link/rig_link.h"
 #include "transport/transport.h"
 
@@ -70,9 +72,8 @@ void run_flash(const FlashCommandOptions& o) {
   flash::FlashOptions options;
   const flash::FirmwareRecord record = flash::check_image_fits_target(image, options.target);
   if (!o.json_output) {
-    std::fprintf(stderr, "image: %s, firmware %s (%s), board %s, %zu bytes\n", o.firmware.c_str(),
-                 record.firmware_version.c_str(), record.build_id.c_str(), record.board_name.c_str(),
-                 image.bytes.size());
+    io::info("image: %s, firmware %s (%s), board %s, %zu bytes", o.firmware.c_str(), record.firmware_version.c_str(),
+             record.build_id.c_str(), record.board_name.c_str(), image.bytes.size());
   }
   json out = {{"image", o.firmware},
               {"image_firmware_version", record.firmware_version},
@@ -136,14 +137,18 @@ void add_flash_commands(CLI::App& app, int& exit_code) {
   cmd->add_option("--entry", o->entry,
                   "How to reach the ROM bootloader: protocol (ask the running firmware), lines (DTR/RTS), "
                   "none (already there: BOOT0 high and reset)")
+      ->capture_default_str()
       ->check(CLI::IsMember({"protocol", "lines", "none"}));
   cmd->add_option("--lines", o->lines, "DTR/RTS sequence for BOOT0/NRST as stm32flash -i, e.g. '-rts&dtr,rts:rts'");
-  cmd->add_option("--bootloader-parity", o->bootloader_parity,
-                  "Parity for the bootloader (default even; none on a pseudo-terminal)")
-      ->check(CLI::IsMember({"none", "even"}));
+  shown_default(cmd->add_option("--bootloader-parity", o->bootloader_parity, "Parity for the bootloader")
+                    ->check(CLI::IsMember({"none", "even"})),
+                "even; none on a pseudo-terminal");
   cmd->add_flag("--no-start", o->no_start, "Stay in the bootloader after verifying");
   cmd->add_flag("--no-confirm", o->no_confirm, "Do not check the new firmware's version over the protocol");
   cmd->add_flag("--json", o->json_output, "Print the result as JSON");
+  examples(cmd, {"goniocal flash goniocal_fw_stm32f4.elf --port /dev/ttyUSB0",
+                 "goniocal flash fw.bin --port /dev/ttyUSB0 --entry none     # BOOT0 held high, board reset",
+                 "goniocal flash fw.hex --port /dev/ttyUSB0 --lines '-rts&dtr,rts:rts'"});
   cmd->callback([o, &exit_code] {
     if (!o->lines.empty()) {
       flash::parse_entry_sequence(o->lines);  // a bad sequence is a usage error before anything happens

@@ -8,6 +8,7 @@
 
 #include "cli/commands.h"
 #include "cli/rig_options.h"
+#include "cli/style.h"
 #include "link/rig_link.h"
 #include "transport/transport.h"
 
@@ -165,6 +166,7 @@ void add_rig_commands(CLI::App& app, int& exit_code) {
   auto* ports = app.add_subcommand("ports", "List serial ports with USB VID:PID and description");
   auto ports_json = std::make_shared<bool>(false);
   ports->add_flag("--json", *ports_json, "Print a JSON array of {name, description, kind, usb_vid, usb_pid, ...}");
+  examples(ports, {"goniocal ports", "goniocal ports --json"});
   ports->callback([&exit_code, ports_json] {
     print_ports(*ports_json);
     exit_code = 0;
@@ -177,6 +179,7 @@ void add_rig_commands(CLI::App& app, int& exit_code) {
   auto info_json = std::make_shared<bool>(false);
   add_rig_port_options(*info, *info_options);
   info->add_flag("--json", *info_json, "Print JSON {port, identity, status, host_link}");
+  examples(info, {"goniocal rig info --port /dev/ttyUSB0", "goniocal rig info --port tcp://127.0.0.1:5555 --json"});
   info->callback([&exit_code, info_options, info_json] {
     print_info(*info_options, *info_json);
     exit_code = 0;

@@ -12,6 +12,7 @@
 
 #include "cli/commands.h"
 #include "cli/rig_options.h"
+#include "cli/style.h"
 #include "emulator.h"
 #include "link/rig_link.h"
 #include "rig/rig_client.h"
@@ -113,6 +114,7 @@ std::shared_ptr<Common> add_common(CLI::App& sub, const std::string& json_help) 
 void add_status(CLI::App& rig, int& exit_code) {
   auto* sub = rig.add_subcommand("status", "State, positions, homed flags, fault, counters, uptime");
   auto c = add_common(*sub, "Print JSON {state, fault, fault_axis, axes{psi,phi}, uptime_s, trigger_count, mcu_link}");
+  examples(sub, {"goniocal rig status --port /dev/ttyUSB0", "goniocal rig status -p /dev/pts/5 --json"});
   sub->callback([&exit_code, c] {
     rig::RigStatus s = open_client(c->port)->status();
     std::string text = "state " + s.state + ", fault: " + s.fault;
@@ -134,6 +136,7 @@ void add_home(CLI::App& rig, int& exit_code) {
   auto c = add_common(*sub, "Print JSON {homed: [axes], status}");
   auto axis = std::make_shared<std::string>("both");
   sub->add_option("--axis", *axis, "psi, phi or both")->capture_default_str();
+  examples(sub, {"goniocal rig home --port /dev/ttyUSB0", "goniocal rig home --port /dev/ttyUSB0 --axis psi"});
   sub->callback([&exit_code, c, axis] {
     auto client = open_client(c->port);
     const uint8_t mask = parse_axis_mask(*axis);
@@ -162,6 +165,8 @@ void add_move(CLI::App& rig, int& exit_code) {
   sub->add_flag("--relative", args->relative, "Targets are offsets from the current targets");
   sub->add_flag("--no-wait", args->no_wait, "Return once the rig accepted the move");
   sub->add_flag("--trigger", args->trigger, "Fire the camera trigger when settled (waits for TRIGGERED)");
+  examples(sub, {"goniocal rig move --port /dev/ttyUSB0 --psi 5 --phi -3",
+                 "goniocal rig move --port /dev/ttyUSB0 --psi 0.5 --relative --trigger --json"});
   sub->callback([&exit_code, c, args] {
     if (args->no_wait && args->trigger) throw Error(ErrorKind::usage, "--trigger waits: drop --no-wait");
     rig::MoveRequest request;
@@ -191,6 +196,7 @@ void add_move(CLI::App& rig, int& exit_code) {
 void add_trigger(CLI::App& rig, int& exit_code) {
   auto* sub = rig.add_subcommand("trigger", "Fire the camera trigger now; waits for TRIGGERED (exposure confirmed)");
   auto c = add_common(*sub, "Print JSON {trigger_count, latched, settle_time_s, timestamp_ticks, timestamp_s}");
+  examples(sub, {"goniocal rig trigger --port /dev/ttyUSB0"});
   sub->callback([&exit_code, c] {
     rig::Triggered t = open_client(c->port)->trigger();
     print(triggered_json(t), c->json,
@@ -205,6 +211,7 @@ void add_config(CLI::App& rig, int& exit_code) {
   auto* list = config->add_subcommand("list", "List configuration names (protocol parameters and firmware fields)");
   auto list_json = std::make_shared<bool>(false);
   list->add_flag("--json", *list_json, "Print a JSON array of {name, unit, per_axis, summary}");
+  examples(list, {"goniocal rig config list"});
   list->callback([&exit_code, list_json] {
     json out = json::array();
     std::string text;
@@ -225,6 +232,8 @@ void add_config(CLI::App& rig, int& exit_code) {
     sub->add_option("name", *name, "A name from `goniocal rig config list`")->required();
     if (set) sub->add_option("value", *value, "The new value (integer, in the name's unit)")->required();
     sub->add_option("--axis", *axis, "psi or phi, for per-axis names");
+    if (set) examples(sub, {"goniocal rig config set max_velocity_cps 20000 --axis psi --port /dev/ttyUSB0"});
+    else examples(sub, {"goniocal rig config get max_velocity_cps --axis psi --port /dev/ttyUSB0"});
     sub->callback([&exit_code, c, name, axis, value, set] {
       auto client = open_client(c->port);
       const std::optional<uint8_t> a = parse_axis(*axis);
@@ -239,6 +248,7 @@ void add_config(CLI::App& rig, int& exit_code) {
 void add_clear_fault(CLI::App& rig, int& exit_code) {
   auto* sub = rig.add_subcommand("clear-fault", "Leave the latched fault state (refused while E-stop/driver fault persist)");
   auto c = add_common(*sub, "Print JSON {cleared, status}");
+  examples(sub, {"goniocal rig clear-fault --port /dev/ttyUSB0"});
   sub->callback([&exit_code, c] {
     auto client = open_client(c->port);
     client->clear_fault();
@@ -247,6 +257,7 @@ void add_clear_fault(CLI::App& rig, int& exit_code) {
   });
   auto* stop = rig.add_subcommand("stop", "Decelerate all axes to a stop");
   auto s = add_common(*stop, "Print JSON {stopped}");
+  examples(stop, {"goniocal rig stop --port /dev/ttyUSB0"});
   stop->callback([&exit_code, s] {
     open_client(s->port)->stop();
     print({{"stopped", true}}, s->json, "stopped");
@@ -259,8 +270,9 @@ void add_watch(CLI::App& rig, int& exit_code) {
   auto c = add_common(*sub, "One JSON object per line: {event, ...}");
   auto count = std::make_shared<int>(0);
   auto seconds = std::make_shared<double>(0);
-  sub->add_option("--count", *count, "Stop after this many events (0: never)");
-  sub->add_option("--duration-s", *seconds, "Stop after this long (0: never)");
+  sub->add_option("--count", *count, "Stop after this many events (0: never)")->capture_default_str()->check(CLI::NonNegativeNumber);
+  sub->add_option("--duration-s", *seconds, "Stop after this long (0: never)")->capture_default_str()->check(non_negative());
+  examples(sub, {"goniocal rig watch --port /dev/ttyUSB0", "goniocal rig watch --port /dev/ttyUSB0 --json --count 10"});
   sub->callback([&exit_code, c, count, seconds] {
     auto client = open_client(c->port);
     const auto start = std::chrono::steady_clock::now();
@@ -300,6 +312,8 @@ void add_rig_control_commands(CLI::App& app, int& exit_code) {
   add_config(*rig, exit_code);
   add_clear_fault(*rig, exit_code);
   add_watch(*rig, exit_code);
+  examples(rig->get_subcommand("config"), {"goniocal rig config list", "goniocal rig config get max_velocity_cps --axis psi --port /dev/ttyUSB0"});
+  examples(rig, {"goniocal rig info --port /dev/ttyUSB0", "goniocal rig move --port /dev/ttyUSB0 --psi 5 --phi -3 --trigger"});
 
   auto* emulator = app.add_subcommand("emulator", "Run the rig firmware on a simulated table (see goniocal-emulator --help)");
   emulator->allow_extras();

@@ -8,6 +8,7 @@
 #include "acquisition/run.h"
 #include "calib/result.h"
 #include "cli/commands.h"
+#include "cli/style.h"
 #include "io/error.h"
 #include "model/camera_model.h"
 
@@ -98,7 +99,8 @@ void run(RunCommandOptions& o) {
 void add_run_commands(CLI::App& app, int& exit_code) {
   auto o = std::make_shared<RunCommandOptions>();
   auto* cmd = app.add_subcommand("run", "Run (or resume) an unattended rotary-table calibration");
-  cmd->add_option("plan", o->plan_file, "Plan file (JSON); default: the published 25x25 grid")->check(CLI::ExistingFile);
+  shown_default(cmd->add_option("plan", o->plan_file, "Plan file (JSON)")->check(CLI::ExistingFile),
+                "the published 25x25 grid");
   cmd->add_option("--dir", o->directory, "Run directory (plan, journal, results)");
   CLI::Option* resume =
       cmd->add_option("--resume", o->resume_directory,
@@ -107,8 +109,11 @@ void add_run_commands(CLI::App& app, int& exit_code) {
           ->type_name("[DIR]");
   cmd->add_option("--port", o->run.port, "Rig controller: serial device, pty path or tcp://HOST:PORT");
   cmd->add_option("--camera", o->run.camera, "Camera: aravis:ID, v4l2:/dev/videoN or replay:DIR");
-  cmd->add_option("--trigger-line", o->run.trigger_line, "Camera input wired to the rig's trigger output")->check(CLI::Range(0, 7));
+  cmd->add_option("--trigger-line", o->run.trigger_line, "Camera input wired to the rig's trigger output")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 7));
   cmd->add_option("--roi", o->run.roi_size, "Camera-side ROI around the predicted spot, pixels (0: full frame)")
+      ->capture_default_str()
       ->check(CLI::Range(0, 65535));
   cmd->add_option("--psi", o->psi, "Outer axis FROM TO STEP, degrees")->expected(3);
   cmd->add_option("--phi", o->phi, "Inner axis FROM TO STEP, degrees")->expected(3);
@@ -117,6 +122,9 @@ void add_run_commands(CLI::App& app, int& exit_code) {
       ->check(CLI::ExistingFile);
   cmd->add_flag("--dry-run", o->dry_run, "Print the plan and its duration estimate, move nothing");
   cmd->add_flag("--no-progress", o->no_progress, "No progress bar");
+  examples(cmd, {"goniocal run plan.json --dry-run                 # positions and duration, moves nothing",
+                 "goniocal run --dir night1 --port /dev/ttyUSB0 --camera aravis:CAM-SERIAL",
+                 "goniocal run --resume night1 --port /dev/ttyUSB0 --camera aravis:CAM-SERIAL"});
   cmd->callback([o, resume, &exit_code] {
     o->resume_given = resume->count() > 0;
     run(*o);

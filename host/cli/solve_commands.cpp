@@ -9,7 +9,10 @@
 #include "calib/simulate.h"
 #include "calib/validation.h"
 #include "cli/commands.h"
+#include "cli/style.h"
 #include "io/atomic_file.h"
+#include "io/progress.h"
+#include "io/verbosity.h"
 #include "io/error.h"
 #include "report/report.h"
 
@@ -47,7 +50,11 @@ std::vector<double> parse_numbers(const std::string& text, char separator, size_
 
 calib::AngleGrid parse_grid(const std::string& text, const std::string& option) {
   const auto v = parse_numbers(text, ':', 3, option);
-  return calib::AngleGrid{v[0], v[1], v[2]};
+  const calib::AngleGrid grid{v[0], v[1], v[2]};
+  if (!std::isfinite(v[0]) || !std::isfinite(v[1]) || !std::isfinite(v[2]) || !(v[2] > 0) || v[1] < v[0] ||
+      std::abs(v[0]) > 90 || std::abs(v[1]) > 90)
+    throw Error(ErrorKind::usage, option + " '" + text + "': need MIN <= MAX within +-90 degrees and STEP > 0");
+  return grid;
 }
 
 void print_summary(const calib::CalibrationResult& r) {
@@ -76,10 +83,11 @@ void add_solve(CLI::App& app, int& exit_code) {
   cmd->add_option("observations", args->input, "observations CSV (point,psi_deg,phi_deg,u,v) or a run directory")->required();
   cmd->add_option("-o,--output", args->output, "RESULT.json to write")->required();
   cmd->add_option("--image-size", args->size, "WxH in pixels")->required();
-  cmd->add_option("--pixel-pitch-um", args->pitch, "pixel pitch in micrometres")->required();
-  cmd->add_option("--focal-mm", args->focal, "nominal lens focal length in mm (initial value)")->required();
+  cmd->add_option("--pixel-pitch-um", args->pitch, "pixel pitch in micrometres")->required()->check(positive());
+  cmd->add_option("--focal-mm", args->focal, "nominal lens focal length in mm (initial value)")->required()->check(positive());
   cmd->add_option("--distance", args->distances, "ID=METRES[+-SIGMA]: measured distance of a reference point");
   cmd->add_option("--model", args->model, "paper (t_RC = 0, unit directions) or full (distances, t_RC)")
+      ->capture_default_str()
       ->check(CLI::IsMember({"paper", "full"}));
   cmd->add_flag("--robust", args->robust, "reject outliers (Cauchy pass, then iterative k-sigma)");
   cmd->add_flag("--hold-b1", args->hold_b1, "hold b1 at 0 without testing whether the data separate it from ax");
@@ -87,7 +95,11 @@ void add_solve(CLI::App& app, int& exit_code) {
   cmd->add_option("--export-opencv", args->export_opencv, "also write an OpenCV FileStorage YAML");
   cmd->add_option("--export-mrcal", args->export_mrcal, "also write a mrcal .cameramodel");
   cmd->add_flag("--json", args->json, "print RESULT.json to stdout instead of a summary");
+  examples(cmd, {"goniocal solve obs.csv --image-size 2048x2048 --pixel-pitch-um 5.5 --focal-mm 25 -o RESULT.json",
+                 "goniocal solve night1 --image-size 2048x2048 --pixel-pitch-um 5.5 --focal-mm 25 --model full "
+                 "--distance near=2.5 --distance far=5 -o night1/RESULT.json --export-opencv camera.yaml"});
   cmd->callback([args, &exit_code] {
+    refuse_stdout(args->output, "-o", "solve writes RESULT.json with its exports beside it (--json prints it too)");
     const calib::CameraSpec camera = parse_camera(args->size, args->pitch, args->focal);
     calib::SolveOptions options;
     options.model = args->model == "full" ? calib::ModelKind::full : calib::ModelKind::paper;
@@ -120,24 +132,35 @@ void add_simulate(CLI::App& app, int& exit_code) {
     std::vector<std::string> distances;
     int outliers = 0;
     uint64_t seed = 1;
+    size_t max_observations = 4'000'000;
   };
   auto args = std::make_shared<Args>();
-  cmd->add_option("-o,--output", args->output, "observations CSV to write")->required();
+  cmd->add_option("-o,--output", args->output, "observations CSV to write (-: stdout)")->required();
   cmd->add_option("--truth", args->truth, "ground truth (RESULT.json form, model \"truth\") to write");
   cmd->add_option("--image-size", args->size, "WxH")->capture_default_str();
-  cmd->add_option("--pixel-pitch-um", args->pitch, "pixel pitch")->capture_default_str();
-  cmd->add_option("--focal-mm", args->focal, "lens focal length")->capture_default_str();
+  cmd->add_option("--pixel-pitch-um", args->pitch, "pixel pitch in micrometres")->capture_default_str()->check(positive());
+  cmd->add_option("--focal-mm", args->focal, "lens focal length in mm")->capture_default_str()->check(positive());
   cmd->add_option("--intrinsics", args->intrinsics, "overrides of the published camera, e.g. ax=4500,k1=-0.2");
-  cmd->add_option("--grid", args->grid, "MIN:MAX:STEP degrees for both axes (default -12:12:1)");
+  shown_default(cmd->add_option("--grid", args->grid, "MIN:MAX:STEP degrees for both axes"), "-12:12:1");
   cmd->add_option("--psi-grid", args->psi_grid, "MIN:MAX:STEP for the outer axis");
   cmd->add_option("--phi-grid", args->phi_grid, "MIN:MAX:STEP for the inner axis");
-  cmd->add_option("--noise-px", args->noise, "centroid noise per coordinate")->capture_default_str();
-  cmd->add_option("--encoder-noise-arcsec", args->encoder_noise, "angle noise per axis")->capture_default_str();
+  cmd->add_option("--noise-px", args->noise, "centroid noise per coordinate")->capture_default_str()->check(non_negative());
+  cmd->add_option("--encoder-noise-arcsec", args->encoder_noise, "angle noise per axis")
+      ->capture_default_str()
+      ->check(non_negative());
   cmd->add_option("--t-rc-mm", args->t_rc, "camera centre offset x,y,z in mm")->capture_default_str();
   cmd->add_option("--rotation-deg", args->rotation, "R_RC as rotations about x,y,z in degrees")->capture_default_str();
-  cmd->add_option("--distance", args->distances, "ID=METRES: a reference point (repeat; default L1=3.75)");
-  cmd->add_option("--outliers", args->outliers, "observations displaced by 3-10 px");
+  shown_default(cmd->add_option("--distance", args->distances, "ID=METRES: a reference point (repeat)"), "L1=3.75");
+  cmd->add_option("--outliers", args->outliers, "observations displaced by 3-10 px")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
   cmd->add_option("--seed", args->seed, "random seed")->capture_default_str();
+  cmd->add_option("--max-observations", args->max_observations, "refuse a simulation larger than this")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  examples(cmd, {"goniocal simulate -o obs.csv --truth truth.json",
+                 "goniocal simulate -o obs.csv --grid -20:20:0.5 --noise-px 0.1 --distance near=2.5 --distance far=5",
+                 "goniocal simulate -o - --grid -3:3:3 | head"});
   cmd->callback([args, &exit_code] {
     calib::SimulationConfig config;
     config.camera = parse_camera(args->size, args->pitch, args->focal);
@@ -175,11 +198,36 @@ void add_simulate(CLI::App& app, int& exit_code) {
     config.encoder_noise_arcsec = args->encoder_noise;
     config.outliers = args->outliers;
     config.seed = args->seed;
+    // How big before making it: a fine grid is billions of rows, hours and gigabytes.
+    const double positions = static_cast<double>(config.psi.count()) * static_cast<double>(config.phi.count()) *
+                             static_cast<double>(config.points.size());
+    if (positions > static_cast<double>(args->max_observations)) {
+      char text[200];
+      std::snprintf(text, sizeof text, "the grid makes %.3g observations, more than --max-observations %zu",
+                    positions, args->max_observations);
+      throw Error(ErrorKind::usage, std::string(text) + " (a CSV of ~" + std::to_string(static_cast<long long>(positions * 40 / 1e6)) +
+                                        " MB): use a coarser --grid/--psi-grid/--phi-grid or raise the limit");
+    }
+    std::unique_ptr<io::Progress> bar;
+    constexpr double kShowProgressFrom = 200'000;
+    if (positions >= kShowProgressFrom) {
+      io::info("simulating %.0f positions", positions);
+      config.progress = [&bar](size_t done, size_t total) {
+        if (!bar) bar = std::make_unique<io::Progress>("simulate", total, "positions");
+        bar->update(done);
+      };
+    }
     const calib::Simulation sim = calib::simulate(config);
-    io::write_file_atomically(args->output, calib::observations_to_csv(sim.observations));
+    bar.reset();
+    write_output(args->output, calib::observations_to_csv(sim.observations));
     if (!args->truth.empty()) calib::write_result_json(args->truth, sim.truth);
-    std::printf("%zu observations written to %s (%zu spots outside the image dropped)\n", sim.observations.size(),
-                args->output.c_str(), sim.n_outside_image);
+    // The summary is a note beside the data: on stderr when the data go to stdout.
+    if (is_stdout(args->output))
+      io::info("%zu observations written to stdout (%zu spots outside the image dropped)", sim.observations.size(),
+               sim.n_outside_image);
+    else
+      std::printf("%zu observations written to %s (%zu spots outside the image dropped)\n", sim.observations.size(),
+                  args->output.c_str(), sim.n_outside_image);
     exit_code = 0;
   });
 }
@@ -188,9 +236,16 @@ void add_report(CLI::App& app, int& exit_code) {
   auto* cmd = app.add_subcommand("report", "Write PNG plots and a Markdown summary of a RESULT.json");
   auto input = std::make_shared<std::string>();
   auto output = std::make_shared<std::string>();
+  auto old_output = std::make_shared<std::string>();
   cmd->add_option("result", *input, "RESULT.json")->required();
-  cmd->add_option("-o,--output", *output, "directory for the plots and report.md (default: RESULT.json's name + _report)");
-  cmd->callback([input, output, &exit_code] {
+  shown_default(cmd->add_option("-d,--dir", *output, "directory for the plots and report.md"), "RESULT_report");
+  // -o names an output file everywhere else; a report is a directory.
+  cmd->add_option("-o,--output", *old_output)->group("");
+  examples(cmd, {"goniocal report RESULT.json                    # RESULT_report/report.md and the plots",
+                 "goniocal report night1/RESULT.json --dir night1/report"});
+  cmd->callback([input, output, old_output, &exit_code] {
+    if (!old_output->empty())
+      throw Error(ErrorKind::usage, "-o " + *old_output + ": a report is a directory of plots and report.md: use --dir " + *old_output);
     const calib::CalibrationResult r = calib::read_result_json(*input);
     std::filesystem::path dir = output->empty() ? std::filesystem::path(*input).replace_extension("").string() + "_report" : *output;
     const report::ReportFiles files = report::write_report(r, dir);
@@ -206,6 +261,8 @@ void add_compare(CLI::App& app, int& exit_code) {
   cmd->add_option("a", *a, "RESULT.json (its field is sampled)")->required();
   cmd->add_option("b", *b, "RESULT.json")->required();
   cmd->add_flag("--json", *json, "print JSON");
+  examples(cmd, {"goniocal compare night1/RESULT.json night2/RESULT.json",
+                 "goniocal compare RESULT.json truth.json --json"});
   cmd->callback([a, b, json, &exit_code] {
     const auto c = calib::compare_by_projection(calib::read_result_json(*a), calib::read_result_json(*b));
     if (*json)

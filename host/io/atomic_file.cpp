@@ -9,6 +9,7 @@
 #include <string>
 
 #include "io/error.h"
+#include "io/verbosity.h"
 
 namespace goniocal::io {
 namespace {
@@ -69,6 +70,7 @@ void write_file_atomically(const std::filesystem::path& path, std::string_view c
     fail("cannot rename the temporary file onto", path, err);
   }
   sync_parent_directory(path);
+  detail("wrote %s (%zu bytes)", path.c_str(), contents.size());
 }
 
 }  // namespace goniocal::io

@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "io/verbosity.h"
+
 namespace goniocal::io {
 
 std::string format_duration(double seconds) {
@@ -46,6 +48,7 @@ void Progress::finish() {
 }
 
 void Progress::draw(size_t done, bool final) {
+  if (quiet()) return;  // -q: the result only
   const auto now = std::chrono::steady_clock::now();
   const double elapsed = std::chrono::duration<double>(now - start_).count();
   const double fraction = total_ ? static_cast<double>(done) / static_cast<double>(total_) : 1.0;

@@ -23,3 +23,11 @@ foreach(case flags plan result_json plant_and_scene run_directory atomic_output)
             $<TARGET_FILE:goniocal-rig-emulator> ${case}
     TIMEOUT 60)
 endforeach()
+
+# The command line's shared conventions (host/cli/style.h): Usage, typos, one-line errors,
+# -q/-v, examples and defaults in every --help.
+foreach(case usage typo errors verbosity help inputs simulate_limit stdout quiet)
+  goniocal_add_script_test(command_line_${case} cli
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/command_line_test.sh $<TARGET_FILE:goniocal> ${case}
+    TIMEOUT 60)
+endforeach()

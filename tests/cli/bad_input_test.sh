@@ -54,7 +54,7 @@ case "$case_name" in
   result_json)  # RESULT.json read by report and compare: exit 3 naming the file
     simulate
     printf '{"model": "paper", ' > "$work/torn.json"
-    expect 3 "torn.json" "$goniocal" report "$work/torn.json" -o "$work/report"
+    expect 3 "torn.json" "$goniocal" report "$work/torn.json" --dir "$work/report"
     [[ ! -e "$work/report/report.md" ]] || fail "a report was written from a torn RESULT.json"
     printf '[1, 2, 3]\n' > "$work/array.json"
     expect 3 "array.json" "$goniocal" compare "$work/truth.json" "$work/array.json"

@@ -42,7 +42,7 @@ assert any('b1' in w for w in r['warnings'])
 "
 $PY "$SRC/tests/solver/check_exports.py" "$T/result.json" "$T/camera.yaml" "$T/camera.cameramodel"
 
-"$G" report "$T/result.json" -o "$T/report"
+"$G" report "$T/result.json" --dir "$T/report"
 for f in report.md spots.png residuals_image.png residuals_table.png distortion.png uncertainty.png; do
   test -s "$T/report/$f" || { echo "FAIL: report lacks $f"; exit 1; }
 done
@@ -62,7 +62,7 @@ r = json.load(open('$T/full.json'))
 assert abs(r['t_rc_mm'][2] - 5) < 4 * r['t_rc_std_mm'][2], r['t_rc_mm']
 assert len(r['per_point_fits']) == 3
 "
-"$G" report "$T/full.json" -o "$T/full_report" >/dev/null
+"$G" report "$T/full.json" --dir "$T/full_report" >/dev/null
 test -s "$T/full_report/focal_vs_distance.png"
 
 # Bad input: exit code, message naming the place, no result written.
