@@ -29,8 +29,40 @@ struct FlashCommandOptions {
   std::string bootloader_parity;
   bool no_start = false;
   bool no_confirm = false;
+  bool unprotect = false;
+  bool yes = false;
   bool json_output = false;
 };
+
+// Is a ROM bootloader answering on the port (the chip waits there after a failed flash)?
+bool bootloader_answers(const FlashCommandOptions& o) {
+  try {
+    transport::SerialSettings serial;
+    serial.baud = o.rig.baud;
+    const bool pty = transport::is_pty(o.rig.port);
+    serial.parity =
+        transport::parse_parity(o.bootloader_parity.empty() ? (pty ? "none" : "even") : o.bootloader_parity);
+    auto line = transport::open_transport(o.rig.port, serial);
+    flash::Bootloader bootloader(*line);
+    bootloader.synchronise(2);
+    return true;
+  } catch (const Error&) {
+    return false;
+  }
+}
+
+// --unprotect: a person agrees to lose the whole flash, typing "erase" (or said --yes).
+bool confirm_mass_erase(const FlashCommandOptions& o) {
+  if (o.yes) return true;
+  std::fprintf(stderr,
+               "goniocal: the chip is read-protected. Lifting the protection mass-erases its WHOLE flash (the "
+               "firmware and anything else stored there); then the image is written.\n"
+               "Type 'erase' to go on: ");
+  std::fflush(stderr);
+  char answer[64] = {};
+  if (!std::fgets(answer, sizeof answer, stdin)) return false;
+  return std::string(answer) == "erase\n" || std::string(answer) == "erase";
+}
 
 // Asks the running firmware to jump to the ROM bootloader; returns what it ran before.
 json enter_through_protocol(const FlashCommandOptions& o) {
@@ -80,7 +112,22 @@ void run_flash(const FlashCommandOptions& o) {
               {"image_build_id", record.build_id},
               {"image_bytes", image.bytes.size()}};
 
-  if (o.entry == "protocol") out["before"] = enter_through_protocol(o);
+  if (o.entry == "protocol") {
+    try {
+      out["before"] = enter_through_protocol(o);
+    } catch (const Error& e) {
+      // No firmware answered: a chip left in its ROM bootloader (a failed flash, BOOT0 held high)
+      // is flashed as it is, so the recovery hint works as written.
+      if (e.kind() != ErrorKind::communication && e.kind() != ErrorKind::incompatible) throw;
+      if (!bootloader_answers(o)) {
+        throw Error(e.kind(), std::string(e.what()) +
+                                  "; no ROM bootloader answers either (hold BOOT0 high and reset the board, then "
+                                  "flash with --entry none)");
+      }
+      if (!o.json_output) io::info("no firmware answered, but the ROM bootloader did: flashing through it");
+      out["before"] = "bootloader";
+    }
+  }
   const flash::EntrySequence lines = flash::parse_entry_sequence(o.lines);
 
   transport::SerialSettings serial;
@@ -96,6 +143,8 @@ void run_flash(const FlashCommandOptions& o) {
     std::unique_ptr<io::Progress> bar;
     std::string stage;
     options.start_after = !o.no_start;
+    options.unprotect = o.unprotect;
+    options.confirm = [&o] { return confirm_mass_erase(o); };
     options.progress = [&](const flash::FlashProgress& p) {
       if (o.json_output) return;
       if (stage != p.stage) {
@@ -120,6 +169,7 @@ void run_flash(const FlashCommandOptions& o) {
   out["bootloader_version"] = std::to_string(report.bootloader.version >> 4) + "." +
                               std::to_string(report.bootloader.version & 0xF);
   out["started"] = !o.no_start;
+  out["unprotected"] = report.unprotected;
   if (!o.no_start && !o.no_confirm) out["after"] = confirm_running(o, record);
   if (o.json_output) std::printf("%s\n", out.dump(2).c_str());
   else std::printf("flashed %zu bytes into sectors %s, verified%s\n", image.bytes.size(), sectors.dump().c_str(),
@@ -136,7 +186,8 @@ void add_flash_commands(CLI::App& app, int& exit_code) {
   add_rig_port_options(*cmd, o->rig);
   cmd->add_option("--entry", o->entry,
                   "How to reach the ROM bootloader: protocol (ask the running firmware), lines (DTR/RTS), "
-                  "none (already there: BOOT0 high and reset)")
+                  "none (already there: BOOT0 high and reset); protocol also finds a chip already waiting in its "
+                  "bootloader")
       ->capture_default_str()
       ->check(CLI::IsMember({"protocol", "lines", "none"}));
   cmd->add_option("--lines", o->lines, "DTR/RTS sequence for BOOT0/NRST as stm32flash -i, e.g. '-rts&dtr,rts:rts'");
@@ -145,10 +196,15 @@ void add_flash_commands(CLI::App& app, int& exit_code) {
                 "even; none on a pseudo-terminal");
   cmd->add_flag("--no-start", o->no_start, "Stay in the bootloader after verifying");
   cmd->add_flag("--no-confirm", o->no_confirm, "Do not check the new firmware's version over the protocol");
+  cmd->add_flag("--unprotect", o->unprotect,
+                "If the chip is read-protected, lift the protection first: that MASS-ERASES the whole flash "
+                "(asks to type 'erase')");
+  cmd->add_flag("--yes", o->yes, "Confirm --unprotect without asking");
   cmd->add_flag("--json", o->json_output, "Print the result as JSON");
   examples(cmd, {"goniocal flash goniocal_fw_stm32f4.elf --port /dev/ttyUSB0",
                  "goniocal flash fw.bin --port /dev/ttyUSB0 --entry none     # BOOT0 held high, board reset",
-                 "goniocal flash fw.hex --port /dev/ttyUSB0 --lines '-rts&dtr,rts:rts'"});
+                 "goniocal flash fw.hex --port /dev/ttyUSB0 --lines '-rts&dtr,rts:rts'",
+                 "goniocal flash fw.elf --port /dev/ttyUSB0 --unprotect      # a read-protected chip (erases it)"});
   cmd->callback([o, &exit_code] {
     if (!o->lines.empty()) {
       flash::parse_entry_sequence(o->lines);  // a bad sequence is a usage error before anything happens

@@ -116,6 +116,24 @@ std::vector<uint8_t> Bootloader::read_memory(uint32_t address, size_t length) {
   return read_exactly(length, "READ_MEMORY at " + hex32(address));
 }
 
+bool Bootloader::read_protected(uint32_t address) {
+  const uint8_t frame[2] = {cmd_read, static_cast<uint8_t>(cmd_read ^ 0xFF)};
+  line_.write(frame);
+  const uint8_t reply = read_byte("READ_MEMORY", timeouts_.reply);
+  if (reply == nack) return true;
+  if (reply != ack) {
+    char s[8];
+    std::snprintf(s, sizeof s, "0x%02x", reply);
+    fail(std::string("READ_MEMORY: expected ACK or NACK, got ") + s);
+  }
+  send_address(address, "READ_MEMORY");
+  const uint8_t count[2] = {0x00, 0xFF};
+  line_.write(count);
+  expect_ack("READ_MEMORY length at " + hex32(address), timeouts_.reply);
+  read_exactly(1, "READ_MEMORY at " + hex32(address));
+  return false;
+}
+
 void Bootloader::write_memory(uint32_t address, std::span<const uint8_t> data) {
   if (data.empty() || data.size() > max_block) throw Error(ErrorKind::internal, "write_memory: length out of range");
   send_command(cmd_write, "WRITE_MEMORY");

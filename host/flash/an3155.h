@@ -45,6 +45,9 @@ class Bootloader {
   void erase_sectors(std::span<const uint16_t> sectors);               // EXTENDED_ERASE
   void mass_erase();
   void readout_unprotect();  // mass-erases; the chip resets
+  // Readout protection (RDP level 1) refuses READ_MEMORY: asks for one byte at `address`
+  // (a flash address) and says whether it was refused. Throws on anything but ACK or NACK.
+  bool read_protected(uint32_t address);
   void go(uint32_t address);
 
  private:

@@ -10,10 +10,44 @@ namespace {
 
 constexpr uint8_t cmd_extended_erase = 0x44;
 
-const char* recovery_hint =
+}  // namespace
+
+const char* const recovery_hint =
     "The flash is now partly written and the rig will not boot from it. Nothing is lost for good: "
     "the ROM bootloader can always be entered again (hold BOOT0 high and reset, or use the "
-    "adapter's DTR/RTS lines), then run `goniocal flash` once more.";
+    "adapter's DTR/RTS lines), then run the same `goniocal flash` command once more: it finds the "
+    "chip waiting in its bootloader (or say `--entry none`).";
+
+namespace {
+
+// Called when the first flash command was refused: false when the chip is not read-protected
+// (the refusal has another cause). A protected chip without `unprotect` throws Error(rig_fault)
+// saying so; with it, once confirmed, READOUT_UNPROTECT mass-erases the chip, which resets into
+// its bootloader, and true is returned.
+bool unprotect_if_protected(Bootloader& bootloader, const FlashOptions& options, FlashReport& report) {
+  bool protected_chip = false;
+  try {
+    protected_chip = bootloader.read_protected(options.target.flash_base);
+  } catch (const Error&) {
+    return false;  // no clear answer: report the refusal itself
+  }
+  if (!protected_chip || report.unprotected) return false;
+  if (!options.unprotect) {
+    throw Error(ErrorKind::rig_fault,
+                "the chip is read-protected (RDP level 1): its bootloader refuses to read, erase or write the flash, "
+                "and nothing was written. `goniocal flash --unprotect` lifts the protection; the chip then "
+                "mass-erases its whole flash (by design, so the old contents stay secret) and the image is written "
+                "into the empty flash");
+  }
+  if (!options.confirm || !options.confirm()) {
+    throw Error(ErrorKind::usage, "--unprotect was not confirmed: the chip is still read-protected, and nothing was written");
+  }
+  bootloader.readout_unprotect();  // mass erase, then a reset into the bootloader
+  report.unprotected = true;
+  bootloader.synchronise(20);
+  report.bootloader = bootloader.identify();
+  return true;
+}
 
 }  // namespace
 
@@ -39,14 +73,19 @@ FlashReport flash_image(Bootloader& bootloader, const FirmwareImage& image, cons
 
   const std::vector<uint16_t> sectors = options.target.sectors_covering(image.base, image.bytes.size());
   progress("erase", 0, sectors.size());
-  for (size_t i = 0; i < sectors.size(); ++i) {
+  for (size_t i = 0; i < sectors.size();) {
     try {
       bootloader.erase_sectors(std::span<const uint16_t>(&sectors[i], 1));
     } catch (const Error& e) {
+      // The first erase refused: a read-protected chip refuses every flash command. Nothing is
+      // written yet, and the way on is another one. Once unprotected (the whole flash erased),
+      // the image's sectors are erased as planned.
+      if (i == 0 && unprotect_if_protected(bootloader, options, report)) continue;
       throw Error(e.kind(), std::string(e.what()) + ". " + recovery_hint);
     }
     report.sectors_erased.push_back(sectors[i]);
-    progress("erase", i + 1, sectors.size());
+    ++i;
+    progress("erase", i, sectors.size());
   }
 
   const size_t total = image.bytes.size();

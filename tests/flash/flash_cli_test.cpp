@@ -2,6 +2,7 @@
 // Debian's stm32flash, a client we did not write.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -55,6 +56,23 @@ class FlashCli : public ::testing::Test {
     return run_command(argv, 120s);
   }
 
+  // `goniocal flash FILE --port P` as a person types it, with nothing about how to enter the
+  // bootloader; `answer` is what they type at a prompt.
+  goniocal::testing::CommandResult flash_as_typed(const std::filesystem::path& file, std::vector<std::string> extra = {},
+                                                  const std::string& answer = "") {
+    std::vector<std::string> argv = {"sh", "-c", "printf '%s' \"$ANSWER\" | exec \"$0\" \"$@\"", GONIOCAL_CLI, "flash",
+                                     file.string(), "--port", pty_, "--no-confirm"};
+    argv.insert(argv.end(), extra.begin(), extra.end());
+    argv.insert(argv.begin(), {"env", "ANSWER=" + answer});
+    return run_command(argv, 120s);
+  }
+
+  uint8_t rdp_byte() {  // the chip file holds 1 MiB of flash, then the option bytes (RDP second)
+    std::ifstream in(chip_, std::ios::binary);
+    in.seekg(1024 * 1024 + 1);
+    return static_cast<uint8_t>(in.get());
+  }
+
   TempDir dir_;
   std::filesystem::path chip_ = dir_ / "chip.img";
   std::unique_ptr<ChildProcess> rom_;
@@ -101,18 +119,22 @@ TEST_F(FlashCli, BadImagesAreRefusedBeforeAnythingIsErased) {
   EXPECT_EQ(read_file(chip_, old.bytes.size()), old.bytes) << "a refused image must not touch the flash";
 }
 
-TEST_F(FlashCli, ALinkThatDropsBytesMidWriteFailsClearlyAndFlashingAgainRecovers) {
+TEST_F(FlashCli, ALinkThatDropsBytesMidWriteFailsClearlyAndFollowingTheHintRecovers) {
   const FirmwareImage img = with_record(with_payload(tiny_, 40 * 1024, 4));
   start_rom({"--drop-rx-after", "9000"});
-  auto r = flash(image("fw.bin", img));
+  auto r = flash_as_typed(image("fw.bin", img));
   EXPECT_EQ(r.exit_code, 5) << r.err;
   EXPECT_NE(r.err.find("WRITE_MEMORY"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("bootloader can always be entered again"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("run the same `goniocal flash` command once more"), std::string::npos) << r.err;
   EXPECT_NE(read_file(chip_, img.bytes.size()), img.bytes);
 
-  start_rom();  // the person resets the board into its bootloader and runs flash once more
-  r = flash(image("fw.bin", img));
+  // The hint, literally: the person resets the board into its bootloader and runs the same
+  // command again; no firmware answers, the bootloader does, and the flash goes through it.
+  start_rom();
+  r = flash_as_typed(image("fw.bin", img));
   ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("the ROM bootloader did"), std::string::npos) << r.err;
   EXPECT_EQ(read_file(chip_, img.bytes.size()), img.bytes);
 }
 
@@ -208,11 +230,37 @@ TEST_F(FlashCli, DtrRtsSequenceIsPlayedThroughLibserialport) {
   EXPECT_EQ(read_file(chip_, img.bytes.size()), img.bytes);
 }
 
-TEST_F(FlashCli, AReadProtectedChipSaysSo) {
+TEST_F(FlashCli, AReadProtectedChipIsDetectedFirstAndUnprotectedOnlyWhenConfirmed) {
+  const FirmwareImage old = with_record(with_payload(tiny_, 40 * 1024, 7));  // sectors 0..2
+  start_rom();
+  ASSERT_EQ(flash(image("old.bin", old)).exit_code, 0);
   start_rom({"--read-protected"});
-  auto r = flash(image("fw.bin", with_record(tiny_)));
-  EXPECT_EQ(r.exit_code, 5) << r.err;
-  EXPECT_NE(r.err.find("refused (NACK)"), std::string::npos) << r.err;
+  ASSERT_NE(rdp_byte(), 0xAA);
+  const FirmwareImage img = with_record(with_payload(tiny_, 8192, 8));  // sector 0 only
+  auto r = flash_as_typed(image("fw.bin", img));
+  EXPECT_EQ(r.exit_code, 7) << r.err;
+  EXPECT_NE(r.err.find("read-protected"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("nothing was written"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("goniocal flash --unprotect"), std::string::npos) << r.err;
+  EXPECT_EQ(r.err.find("partly written"), std::string::npos) << "nothing was written: " << r.err;
+  EXPECT_EQ(read_file(chip_, old.bytes.size()), old.bytes) << "a protected chip must be left as it was";
+
+  r = flash_as_typed(image("fw.bin", img), {"--unprotect"}, "no\n");
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("Type 'erase'"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("not confirmed"), std::string::npos) << r.err;
+  EXPECT_NE(rdp_byte(), 0xAA) << "not confirmed: still protected";
+  EXPECT_EQ(read_file(chip_, old.bytes.size()), old.bytes);
+
+  r = flash_as_typed(image("fw.bin", img), {"--unprotect", "--json"}, "erase\n");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(nlohmann::json::parse(r.out)["unprotected"], true);
+  EXPECT_EQ(rdp_byte(), 0xAA) << "RDP level 0 after READOUT_UNPROTECT";
+  EXPECT_EQ(read_file(chip_, img.bytes.size()), img.bytes);
+  // The mass erase took the old image's tail too (sectors 1 and 2, which the new image does not use).
+  auto after = read_file(chip_, 48 * 1024);
+  EXPECT_TRUE(std::all_of(after.begin() + static_cast<long>(img.bytes.size()), after.end(),
+                          [](uint8_t b) { return b == 0xFF; }));
 }
 
 TEST_F(FlashCli, NoBootloaderOnThePortIsAClearError) {

@@ -10,8 +10,9 @@
 //         address from bytes 1-2, sector erase, mass erase, readout unprotect, GO; replies from
 //         byte 3), each one whatever became of the one before, as a caller that retries would.
 // What must hold besides no crash, leak, hang or UB: every refusal is Error(communication) (or,
-// from flash_image, Error(incompatible)) with a message, and a flash_image that fails after it
-// began erasing says what state the flash is in (partly written, or written but not started);
+// from flash_image, Error(incompatible), or Error(rig_fault) for a read-protected chip) with a
+// message, and a flash_image that fails after it began erasing says what state the flash is in
+// (partly written, written but not started, or nothing written);
 // every frame the client sends carries its check (a command its complement, an address or block
 // its XOR); a read returns exactly the bytes asked for; a flash_image that succeeds erased
 // exactly the image's sectors, verified every byte, and sent GO only when asked to.
@@ -44,7 +45,8 @@ void flash_once(ReplyLine& line, flash::Bootloader& bootloader, bool go) {
     report = flash::flash_image(bootloader, tiny_image(), options);
     ok = true;
   } catch (const Error& e) {
-    if (e.kind() != ErrorKind::communication && e.kind() != ErrorKind::incompatible)
+    const bool read_protected = e.kind() == ErrorKind::rig_fault && std::string(e.what()).find("read-protected") != std::string::npos;
+    if (e.kind() != ErrorKind::communication && e.kind() != ErrorKind::incompatible && !read_protected)
       fuzz::fail(std::string("flash_image: unexpected error kind: ") + e.what());
     why = e.what();
     if (why.empty()) fuzz::fail("an error without a message");
@@ -54,7 +56,8 @@ void flash_once(ReplyLine& line, flash::Bootloader& bootloader, bool go) {
   if (std::getenv("FUZZ_TRACE")) std::fprintf(stderr, "flash_image: %s\n", ok ? "flashed" : why.c_str());
   if (!ok) {
     if (line.erase_sent && why.find("bootloader can always be entered again") == std::string::npos &&
-        why.find("written and verified, only not started") == std::string::npos)
+        why.find("written and verified, only not started") == std::string::npos &&
+        why.find("nothing was written") == std::string::npos)
       fuzz::fail("a failure after erasing began that does not say what state the flash is in: " + why);
     return;
   }
