@@ -48,6 +48,29 @@ TEST(FlashEmulator, ThroughTheProtocolIntoTheBootloaderAndBackWithTheNewVersion)
   const std::string reported = rig.info()["build_id"];
   EXPECT_FALSE(reported.empty());
   EXPECT_EQ(record.build_id.compare(0, reported.size(), reported), 0) << reported << " vs " << record.build_id;
+  EXPECT_EQ(rig.info()["board"], record.board_name) << "IDENTIFY names the flashed image's board";
+}
+
+// The real firmware's main.c checks its image at startup and jumps back to the ROM bootloader
+// when the CRC does not match: GO into a corrupt image leaves the emulated chip there too, and
+// `goniocal flash` as typed (no --entry) finds it waiting and recovers it.
+TEST(FlashEmulator, GoIntoACorruptImageLandsBackInTheRomBootloader) {
+  TempDir dir;
+  EmulatorWithFlash rig(dir);
+  if (std::string(STM32FLASH).empty()) GTEST_SKIP() << "stm32flash not installed";
+  FirmwareImage image = load_firmware_image(GONIOCAL_FIRMWARE_ELF);
+  image.bytes.at(0x1000) ^= 0x01;  // past the record: only the image CRC can tell
+  {
+    std::ofstream out(dir / "corrupt.bin", std::ios::binary);
+    out.write(reinterpret_cast<const char*>(image.bytes.data()), static_cast<std::streamsize>(image.bytes.size()));
+  }
+  ASSERT_EQ(run_command({GONIOCAL_CLI, "flash", GONIOCAL_FIRMWARE_ELF, "--port", rig.pty, "--no-start"}, 120s).exit_code, 0);
+  auto r = run_command({STM32FLASH, "-m", "8n1", "-w", (dir / "corrupt.bin").string(), "-g", "0x08000000", rig.pty}, 120s);
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  r = run_command({GONIOCAL_CLI, "flash", GONIOCAL_FIRMWARE_ELF, "--port", rig.pty}, 120s);
+  ASSERT_EQ(r.exit_code, 0) << "no 'reset bootloader' needed: " << r.err;
+  EXPECT_NE(r.err.find("the ROM bootloader did"), std::string::npos) << r.err;
+  EXPECT_FALSE(rig.info().empty());
 }
 
 TEST(FlashEmulator, AChipLeftWithoutBootableFirmwareIsRecoveredThroughTheRomBootloader) {

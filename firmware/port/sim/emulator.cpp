@@ -99,7 +99,7 @@ struct Emulator::Impl {
 
   // A reset that runs the flash: the image's record names the firmware IDENTIFY reports.
   void boot_from_flash(rig_reset_cause cause) {
-    const auto fw = chip->firmware();
+    const auto fw = chip->boot();
     if (!fw) {
       halted = true;
       std::fprintf(stderr, "goniocal-emulator: the flash holds %s: the MCU does not run it "
@@ -113,6 +113,7 @@ struct Emulator::Impl {
       flashed_build = fw->build_id;
       board.info.firmware_version = flashed_version.c_str();
       board.info.build_id = flashed_build.c_str();
+      if (chip->booted_board()) board.info.board = chip->booted_board();
     }
     board.reset_cause = cause;
     rig_firmware_init(&board.port);

@@ -35,6 +35,7 @@ std::optional<FlashedChip::Firmware> FlashedChip::firmware() const {
   const uint8_t* flash = rom_->flash;
   build_info_record record;
   std::memcpy(&record, flash + BUILD_INFO_OFFSET, sizeof record);
+  fallback_ = record.magic == BUILD_INFO_MAGIC;
   auto refuse = [&](const std::string& why) -> std::optional<Firmware> {
     problem_ = why;
     return std::nullopt;
@@ -49,14 +50,30 @@ std::optional<FlashedChip::Firmware> FlashedChip::firmware() const {
   if (record.image_size < BUILD_INFO_OFFSET + sizeof record || record.image_size > STM32ROM_FLASH_SIZE) {
     return refuse("an image size outside the flash");
   }
-  if (record.mcu_dev_id != STM32ROM_PRODUCT_ID) return refuse("an image built for another MCU");
+  if (record.mcu_dev_id != STM32ROM_PRODUCT_ID) {
+    fallback_ = false;  // another MCU's code does not run at all
+    return refuse("an image built for another MCU");
+  }
   std::vector<uint8_t> image(flash, flash + record.image_size);
   std::memset(image.data() + BUILD_INFO_OFFSET + offsetof(build_info_record, image_crc32), 0, 4);
   std::memset(image.data() + BUILD_INFO_OFFSET + offsetof(build_info_record, record_crc32), 0, 4);
   if (gp_crc32(image.data(), image.size()) != record.image_crc32) return refuse("an image whose CRC does not match its record");
   auto text = [](const char* field, size_t size) { return std::string(field, strnlen(field, size)); };
+  fallback_ = false;
   return Firmware{text(record.firmware_version, sizeof record.firmware_version),
-                  text(record.build_id, sizeof record.build_id)};
+                  text(record.build_id, sizeof record.build_id), text(record.board_name, sizeof record.board_name)};
+}
+
+std::optional<FlashedChip::Firmware> FlashedChip::boot() {
+  std::optional<Firmware> fw = firmware();
+  booted_board_ = fw ? fw->board : std::string();
+  if (!fw && fallback_) {
+    // firmware/port/stm32f4/main.c: a corrupted image never drives the motors, it waits in the
+    // ROM bootloader to be reflashed.
+    problem_ += " (its startup check jumped back to the ROM bootloader)";
+    enter_bootloader();
+  }
+  return fw;
 }
 
 void FlashedChip::enter_bootloader() {

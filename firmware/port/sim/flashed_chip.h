@@ -23,13 +23,23 @@ class FlashedChip {
   ~FlashedChip();
 
   struct Firmware {
-    std::string version, build_id;
+    std::string version, build_id, board;  // board: the record's board name ("" when never flashed)
   };
   // What the flash boots: its goniocal version record, checked as the firmware checks itself
   // (magic, layout, record CRC, image CRC, MCU). nullopt, with problem() saying why, when the
   // chip would not run it; for a chip never flashed, the built-in firmware's identity.
   std::optional<Firmware> firmware() const;
   const std::string& problem() const { return problem_; }
+  // A goniocal image (its record's magic is there) that failed a check: its own startup code
+  // finds that and jumps back to the ROM bootloader (firmware/port/stm32f4/main.c). Anything
+  // else that does not boot leaves the MCU hung.
+  bool falls_back_to_bootloader() const { return fallback_; }
+  // A reset that runs the flash: firmware(), and when that is a goniocal image failing its
+  // check, the chip waits in the ROM bootloader (in_bootloader() is then true).
+  std::optional<Firmware> boot();
+  // The board name IDENTIFY reports after boot(): the image's record's, or nullptr (the
+  // built-in firmware's own).
+  const char* booted_board() const { return booted_board_.empty() ? nullptr : booted_board_.c_str(); }
 
   void enter_bootloader();  // a reset with BOOT0 high
   bool in_bootloader() const { return in_bootloader_; }
@@ -43,6 +53,8 @@ class FlashedChip {
   std::unique_ptr<stm32rom> rom_;
   Transmit transmit_;
   mutable std::string problem_;
+  mutable bool fallback_ = false;
+  std::string booted_board_;
 };
 
 }  // namespace goniocal::sim
