@@ -2,7 +2,12 @@
 find_package(Threads REQUIRED)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(Ceres 2.1 REQUIRED)
-find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc imgcodecs calib3d features2d aruco)
+# OpenCV_LIBS leaves imgcodecs out: Debian's build of it links GDAL and ~114 more shared libraries
+# (~0.2 s at every start). Images are read and written by host/imageio (libpng, libtiff); tests
+# that check it against OpenCV name opencv_imgcodecs themselves.
+find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc calib3d features2d aruco)
+find_package(PNG REQUIRED)
+find_package(TIFF REQUIRED)
 find_package(GTest REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3.11 REQUIRED)

@@ -1,6 +1,6 @@
 # `chessboard_bench`: goniocal's detector against OpenCV's and mrgingham on exact renders.
 add_executable(chessboard_bench chessboard_bench.cpp)
-target_link_libraries(chessboard_bench PRIVATE goniocal_chessboard)
+target_link_libraries(chessboard_bench PRIVATE goniocal_chessboard goniocal_imageio)
 goniocal_warnings(chessboard_bench)
 # `calibration_bench`: the Ceres bundle adjustment against OpenCV's calibrateCamera, on rendered
 # views through the published camera.

@@ -23,7 +23,6 @@
 #include <opencv2/aruco/charuco.hpp>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core/utility.hpp>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <random>
 #include <string>
@@ -33,6 +32,7 @@
 
 #include "chessboard/detect.h"
 #include "chessboard/render.h"
+#include "imageio/image_codec.h"
 
 using namespace goniocal::chessboard;
 
@@ -422,10 +422,10 @@ int main(int argc, char** argv) {
       }
       // mrgingham: one process per image, --jobs 1.
       std::filesystem::path png = tmp / ("square_" + std::to_string(ci) + "_" + std::to_string(k) + ".png");
-      cv::imwrite(png.string(), f.plain_square);
+      goniocal::imageio::write_image(png.string(), f.plain_square);
       if (!keep.empty()) {
-        cv::imwrite((tmp / ("improved_" + std::to_string(ci) + "_" + std::to_string(k) + ".png")).string(), f.improved);
-        cv::imwrite((tmp / ("plain_" + std::to_string(ci) + "_" + std::to_string(k) + ".png")).string(), f.plain);
+        goniocal::imageio::write_image((tmp / ("improved_" + std::to_string(ci) + "_" + std::to_string(k) + ".png")).string(), f.improved);
+        goniocal::imageio::write_image((tmp / ("plain_" + std::to_string(ci) + "_" + std::to_string(k) + ".png")).string(), f.plain);
       }
       std::string cmd = mrgingham + " --gridn 5 --jobs 1 " + png.string() + " 2>/dev/null";
       auto t0 = std::chrono::steady_clock::now();

@@ -26,6 +26,7 @@
 #include "camera/camera.h"
 #include "chessboard/calibrate.h"
 #include "chessboard/detect.h"
+#include "imageio/image_codec.h"
 #include "camera/exposure_control.h"
 #include "io/atomic_file.h"
 #include "io/error.h"
@@ -35,7 +36,6 @@
 #include "report/report.h"
 #include "vision/spot.h"
 
-#include <opencv2/imgcodecs.hpp>
 
 namespace goniocal::acquisition {
 namespace {
@@ -649,13 +649,12 @@ Observation Session::measure_board_view(const PlannedPosition& position) {
 // frames/<index>.png: the ROI as the camera delivered it, named by its sensor offset so that
 // offline reprocessing (goniocal spot) can put the centre back on the sensor.
 void Session::keep_frame(const PlannedPosition& position, const camera::Frame& frame) {
-  std::vector<uint8_t> png;
-  if (!cv::imencode(".png", frame.image, png)) throw Error(ErrorKind::io, "cannot encode the frame of position " + std::to_string(position.index));
+  const std::string png = imageio::encode_png(frame.image);
   const auto dir = options_.directory / "frames";
   std::filesystem::create_directories(dir);
   char name[96];
   std::snprintf(name, sizeof name, "%05d_x%d_y%d.png", position.index, roi_.x, roi_.y);
-  io::write_file_atomically(dir / name, std::string_view(reinterpret_cast<const char*>(png.data()), png.size()));
+  io::write_file_atomically(dir / name, png);
 }
 
 // Between attempts: a lost link is reopened by RigLink itself; a lost camera is reopened here,

@@ -13,5 +13,5 @@ add_library(goniocal_chessboard STATIC
 )
 target_include_directories(goniocal_chessboard PUBLIC ${PROJECT_SOURCE_DIR}/host)
 target_include_directories(goniocal_chessboard SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
-target_link_libraries(goniocal_chessboard PUBLIC goniocal_io goniocal_calib ${OpenCV_LIBS} PRIVATE Ceres::ceres nlohmann_json::nlohmann_json)
+target_link_libraries(goniocal_chessboard PUBLIC goniocal_io goniocal_calib ${OpenCV_LIBS} PRIVATE goniocal_imageio Ceres::ceres nlohmann_json::nlohmann_json)
 goniocal_warnings(goniocal_chessboard)

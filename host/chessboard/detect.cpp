@@ -15,12 +15,11 @@
 #include <algorithm>
 #include <cmath>
 #include <opencv2/calib3d.hpp>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <sstream>
 
 #include "chessboard/detect_steps.h"
-#include "io/captured_stderr.h"
+#include "imageio/image_codec.h"
 #include "io/error.h"
 
 namespace goniocal::chessboard {
@@ -426,24 +425,20 @@ Detection detect_board(const cv::Mat& image, const BoardSpec& board, const Detec
 }
 
 cv::Mat load_grey_image(const std::filesystem::path& path) {
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec)) {
-    throw Error(ErrorKind::bad_input, path.string() + ": no such image file");
+  cv::Mat image = imageio::read_image(path);
+  switch (image.channels()) {
+    case 1: return image;
+    case 2: {  // grey + alpha
+      cv::Mat grey;
+      cv::extractChannel(image, grey, 0);
+      return grey;
+    }
+    default: {
+      cv::Mat grey;
+      cv::cvtColor(image, grey, image.channels() == 3 ? cv::COLOR_BGR2GRAY : cv::COLOR_BGRA2GRAY);
+      return grey;
+    }
   }
-  if (std::filesystem::file_size(path, ec) == 0) {
-    throw Error(ErrorKind::bad_input, path.string() + ": empty file, not an image");
-  }
-  cv::Mat image;
-  // Decoders print their own complaints ("libpng error: ..."): they go into our one message.
-  const std::string said =
-      io::capture_stderr([&] { image = cv::imread(path.string(), cv::IMREAD_ANYDEPTH | cv::IMREAD_GRAYSCALE); });
-  if (image.empty()) {
-    throw Error(ErrorKind::bad_input, path.string() + ": not an image OpenCV can read" + (said.empty() ? "" : ": " + said));
-  }
-  if (image.depth() != CV_8U && image.depth() != CV_16U) {
-    throw Error(ErrorKind::bad_input, path.string() + ": only 8- and 16-bit grey images are supported");
-  }
-  return image;
 }
 
 }  // namespace goniocal::chessboard

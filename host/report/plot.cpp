@@ -2,11 +2,9 @@
 
 #include <cmath>
 #include <cstdio>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "io/atomic_file.h"
-#include "io/error.h"
+#include "imageio/image_codec.h"
 
 namespace goniocal::report {
 
@@ -75,10 +73,6 @@ std::string format_number(double value, int significant) {
   return buffer;
 }
 
-void save_png(const cv::Mat& image, const std::string& path) {
-  std::vector<unsigned char> bytes;
-  if (!cv::imencode(".png", image, bytes)) throw Error(ErrorKind::internal, path + ": PNG encoding failed");
-  io::write_file_atomically(path, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
-}
+void save_png(const cv::Mat& image, const std::string& path) { imageio::write_image(path, image); }
 
 }  // namespace goniocal::report

@@ -6,8 +6,8 @@
 
 namespace goniocal::vision {
 
-// PNG, TIFF, PGM (anything OpenCV decodes) at 8 or 16 bits, one channel. Throws
-// Error(bad_input) naming the path when the file is missing, unreadable or of another format.
+// PNG, TIFF or PGM (imageio::read_image) at 8 or 16 bits, one channel. Throws Error(bad_input)
+// naming the path when the file is missing, unreadable, of another format or not monochrome.
 cv::Mat read_mono_image(const std::filesystem::path& path);
 
 }  // namespace goniocal::vision

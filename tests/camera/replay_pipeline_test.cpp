@@ -3,11 +3,11 @@
 
 #include <cmath>
 #include <filesystem>
-#include <opencv2/imgcodecs.hpp>
 #include <unistd.h>
 
 #include "camera/camera.h"
 #include "camera/spot_pipeline.h"
+#include "imageio/image_codec.h"
 #include "io/error.h"
 #include "vision/spot_average.h"
 #include "vision/spot_render.h"
@@ -41,7 +41,7 @@ class RecordedRun : public ::testing::Test {
       scene.spots = {{truth_u(i), truth_v(i), 2000.0 * 2 * M_PI * 1.6 * 1.6, 1.6, vision::SpotShape::gaussian}};
       char name[32];
       std::snprintf(name, sizeof name, "frame%03d.png", i);
-      cv::imwrite((dir_ / name).string(), vision::render_spot_image(scene));
+      imageio::write_image((dir_ / name).string(), vision::render_spot_image(scene));
     }
   }
   static double truth_u(int i) { return 40.0 + 6.0 * i + 0.31; }
@@ -127,7 +127,7 @@ TEST_F(RecordedRun, PipelineMeasuresEveryFrameInOrderWithTwoWorkers) {
 
 TEST_F(RecordedRun, AFrameOfTheWrongSizeIsFlaggedAndTheSequenceStaysWhole) {
   record(3);
-  cv::imwrite((dir_ / "frame001.png").string(), cv::Mat(50, 60, CV_16U, cv::Scalar(100)));  // replaces frame 1
+  imageio::write_image((dir_ / "frame001.png").string(), cv::Mat(50, 60, CV_16U, cv::Scalar(100)));  // replaces frame 1
   auto camera = open_camera("replay:" + dir_.string());
   camera->configure({});
   camera->start();

@@ -5,7 +5,7 @@ goniocal_add_gtest(chessboard_reject_test chessboard SOURCES reject_test.cpp LIB
 goniocal_add_gtest(chessboard_calibrate_test chessboard SOURCES calibrate_test.cpp LIBS goniocal_chessboard)
 goniocal_add_gtest(chessboard_plain_test chessboard SOURCES plain_test.cpp LIBS goniocal_chessboard)
 goniocal_add_gtest(chessboard_cli_test chessboard SOURCES cli_test.cpp
-  LIBS goniocal_chessboard nlohmann_json::nlohmann_json)
+  LIBS goniocal_chessboard goniocal_imageio nlohmann_json::nlohmann_json)
 add_dependencies(chessboard_cli_test goniocal)
 goniocal_add_gtest(chessboard_charuco_test chessboard SOURCES charuco_test.cpp
   LIBS goniocal_chessboard nlohmann_json::nlohmann_json)

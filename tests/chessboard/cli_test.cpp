@@ -9,10 +9,10 @@
 #include <fstream>
 #include <iterator>
 #include <nlohmann/json.hpp>
-#include <opencv2/imgcodecs.hpp>
 #include <sstream>
 #include <sys/wait.h>
 
+#include "imageio/image_codec.h"
 #include "scenes.h"
 
 namespace goniocal::chessboard {
@@ -66,7 +66,7 @@ TEST_F(Cli, DetectPrintsIdsAndNamesBadFiles) {
   RenderStyle style;
   style.blur_sigma = 1.0, style.noise_sigma = 2.0;
   testing::Scene scene = testing::render_improved(board, {900, 700}, 50, 123, 30, 40, style);
-  cv::imwrite((dir / "board.png").string(), scene.image);
+  imageio::write_image((dir / "board.png").string(), scene.image);
   std::ofstream(dir / "notes.png") << "not an image";
   CommandResult r = goniocal("chessboard detect --json " + (dir / "board.png").string() + " " + (dir / "notes.png").string());
   EXPECT_EQ(r.code, 3);  // one file was not an image
@@ -100,7 +100,7 @@ TEST_F(Cli, CalibrateWritesTheSolverResultKeys) {
     auto view = std::make_shared<CameraView>(cam, cv::Vec3d(p[0], p[1], p[2]), cv::Vec3d(p[3], p[4], p[5]), 40.0);
     cv::Mat image = render_scene({800, 600}, {SceneBoard{printed_shape(board), view, true}}, style);
     fs::path f = dir / ("view" + std::to_string(i) + ".png");
-    cv::imwrite(f.string(), image);
+    imageio::write_image(f.string(), image);
     files += " " + f.string();
   }
   fs::path result = dir / "RESULT.json";
@@ -156,7 +156,7 @@ TEST_F(Cli, CharucoPatternAndDetect) {
                 std::make_shared<HomographyView>(make_board_homography({0, 0, 5, 7}, {450, 400}, 85, 200, 30, 10)), true};
   RenderStyle style;
   style.blur_sigma = 0.8, style.noise_sigma = 1, style.supersampling = 4;
-  cv::imwrite((dir / "charuco.png").string(), render_scene({900, 800}, {sb}, style));
+  imageio::write_image((dir / "charuco.png").string(), render_scene({900, 800}, {sb}, style));
   const std::vector<cv::Point2d> truth = true_corners(sb);
   r = goniocal("chessboard detect --json --board charuco:5x7:40:30 " + (dir / "charuco.png").string());
   ASSERT_EQ(r.code, 0) << r.out;
@@ -172,7 +172,7 @@ TEST_F(Cli, CharucoPatternAndDetect) {
 
 TEST_F(Cli, CalibrateErrorsNameTheFiles) {
   std::ofstream(dir / "notes.png") << "not an image";
-  cv::imwrite((dir / "blank.png").string(), cv::Mat(600, 800, CV_8UC1, cv::Scalar(128)));
+  imageio::write_image((dir / "blank.png").string(), cv::Mat(600, 800, CV_8UC1, cv::Scalar(128)));
   CommandResult r = goniocal("chessboard calibrate " + (dir / "notes.png").string() + " -o " + (dir / "x.json").string() +
                              " 2>&1 >/dev/null");
   EXPECT_EQ(r.code, 3);

@@ -7,10 +7,10 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
-#include <opencv2/imgcodecs.hpp>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include "imageio/image_codec.h"
 #include "vision/spot_render.h"
 
 using namespace goniocal::vision;
@@ -51,7 +51,7 @@ class SpotCli : public ::testing::Test {
     scene.read_noise = bits == 8 ? 1.0 : 60.0;
     scene.spots = std::move(spots);
     const std::string path = (dir_ / name).string();
-    EXPECT_TRUE(cv::imwrite(path, render_spot_image(scene)));
+    goniocal::imageio::write_image(path, render_spot_image(scene));
     return path;
   }
   fs::path dir_;
@@ -66,7 +66,7 @@ TEST_F(SpotCli, OneRecordPerImageWithCentreOrFlags) {
   const std::string dark = write("dark.png", 8, {});
   const std::string two = write("two.png", 8, {gaussian(30, 30, 150), gaussian(90, 60, 150)});
   const std::string white = (dir_ / "white.png").string();
-  cv::imwrite(white, cv::Mat(50, 50, CV_8U, cv::Scalar(255)));
+  goniocal::imageio::write_image(white, cv::Mat(50, 50, CV_8U, cv::Scalar(255)));
   const CommandRun run = run_goniocal("spot --json " + png8 + " " + tif16 + " " + pgm16 + " " + dark + " " + two + " " + white);
   ASSERT_EQ(run.exit_code, 0) << run.out;
   const nlohmann::json records = nlohmann::json::parse(run.out);
@@ -102,7 +102,7 @@ TEST_F(SpotCli, UnreadableFilesAreBadInputNamingTheFile) {
   EXPECT_EQ(run.exit_code, 3);
   EXPECT_NE(run.out.find("garbage.png: not a readable image"), std::string::npos) << run.out;
   const std::string colour = (dir_ / "colour.png").string();
-  cv::imwrite(colour, cv::Mat(10, 10, CV_8UC3, cv::Scalar(1, 2, 3)));
+  goniocal::imageio::write_image(colour, cv::Mat(10, 10, CV_8UC3, cv::Scalar(1, 2, 3)));
   run = run_goniocal("spot " + colour);
   EXPECT_EQ(run.exit_code, 3);
   EXPECT_NE(run.out.find("3 channels"), std::string::npos) << run.out;

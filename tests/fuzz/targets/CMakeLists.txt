@@ -21,7 +21,9 @@ get_filename_component(src "${CMAKE_CURRENT_SOURCE_DIR}/../../.." ABSOLUTE)
 set(fuzz_dir ${src}/tests/fuzz)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
-find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc imgcodecs calib3d features2d aruco)
+find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc calib3d features2d aruco)
+find_package(PNG REQUIRED)
+find_package(TIFF REQUIRED)
 if(NOT GONIOCAL_FUZZ_vision_SOURCES OR NOT GONIOCAL_FUZZ_chessboard_SOURCES OR NOT GONIOCAL_FUZZ_transport_SOURCES)
   message(FATAL_ERROR "configure through the main build (GONIOCAL_FUZZ=ON): it passes the module sources")
 endif()
@@ -51,13 +53,19 @@ target_link_libraries(fz_firmware PUBLIC fz_protocol)
 add_library(fz_io OBJECT ${src}/host/io/atomic_file.cpp)
 target_include_directories(fz_io PUBLIC ${src}/host)
 
+# The image file codec (libpng, libtiff, PGM by hand), which the image loaders below call.
+set(imageio_sources image_codec.cpp png_codec.cpp tiff_codec.cpp pgm_codec.cpp)
+list(TRANSFORM imageio_sources PREPEND ${src}/host/imageio/)
+add_library(fz_imageio STATIC ${imageio_sources})
+target_link_libraries(fz_imageio PUBLIC fz_io ${OpenCV_LIBS} PNG::PNG TIFF::TIFF)
+
 # The image modules: every source the main build lists for them (passed in by
 # tests/fuzz/CMakeLists.txt), as static libraries, so a target links only what it uses.
 add_library(fz_vision STATIC ${GONIOCAL_FUZZ_vision_SOURCES})
-target_link_libraries(fz_vision PUBLIC fz_io Eigen3::Eigen ${OpenCV_LIBS})
+target_link_libraries(fz_vision PUBLIC fz_io fz_imageio Eigen3::Eigen ${OpenCV_LIBS})
 
 add_library(fz_chessboard STATIC ${GONIOCAL_FUZZ_chessboard_SOURCES})
-target_link_libraries(fz_chessboard PUBLIC fz_io fz_vision nlohmann_json::nlohmann_json Eigen3::Eigen ${OpenCV_LIBS})
+target_link_libraries(fz_chessboard PUBLIC fz_io fz_imageio fz_vision nlohmann_json::nlohmann_json Eigen3::Eigen ${OpenCV_LIBS})
 
 # goniocal_fuzzer(NAME SOURCE [LIBS...]): the executable NAME_fuzz from tests/fuzz/SOURCE.
 function(goniocal_fuzzer name source)
