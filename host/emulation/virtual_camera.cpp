@@ -3,6 +3,7 @@
 #include <arv.h>
 #include <fcntl.h>
 #include <sys/file.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -104,16 +105,25 @@ cv::Mat render_board(const BoardInView& board, cv::Rect roi) {
   return chessboard::render_scene_exact(roi.size(), {scene_board}, style);
 }
 
+// The network namespace this process lives in ("net4026531840"), "net" if it cannot be told.
+std::string network_namespace_id() {
+  struct stat st {};
+  if (::stat("/proc/self/ns/net", &st) != 0) return "net";
+  return "net" + std::to_string(static_cast<unsigned long long>(st.st_ino));
+}
+
 }  // namespace
 
 VirtualCamera::VirtualCamera(const VirtualCameraOptions& options) : options_(options), rng_(options.seed) {
   if (options.serial.empty() || options.serial.size() > 15) {
     throw Error(ErrorKind::usage, "camera serial '" + options.serial + "' must have 1 to 15 characters");
   }
-  // One fake camera per address and port: a second one would bind only the broadcast port and
-  // answer discovery while the first serves the control traffic. Emulators on one machine (a
-  // user's demo beside a test run) therefore take turns.
-  const auto lock_path = std::filesystem::temp_directory_path() / ("goniocal-gige-" + options.interface_address + ".lock");
+  // One fake camera per address and port in a network: a second one would bind only the broadcast
+  // port and answer discovery while the first serves the control traffic. Emulators in one network
+  // (a user's demo beside a test run) therefore take turns; the lock is per network namespace, so
+  // tests that each run in a namespace of their own (tests/support/own_network) do not wait.
+  const auto lock_path = std::filesystem::temp_directory_path() /
+                         ("goniocal-gige-" + network_namespace_id() + "-" + options.interface_address + ".lock");
   lock_fd_ = ::open(lock_path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0666);
   if (lock_fd_ < 0) throw Error(ErrorKind::io, "cannot open the camera lock " + lock_path.string() + ": " + std::strerror(errno));
   if (::flock(lock_fd_, LOCK_EX | LOCK_NB) != 0) {

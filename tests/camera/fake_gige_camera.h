@@ -1,17 +1,14 @@
 // Aravis's own fake GigE Vision camera, run in this process, for tests and benchmarks of the Aravis
 // backend through the real library and the real GVCP/GVSP over UDP on this host.
 // Only one camera can own ADDRESS:3956: a second one on the same address would bind the
-// broadcast port only and answer discovery while the first one serves its control traffic. The
-// emulator's virtual camera serves on 127.0.0.1, so this one prefers another local IPv4 address
-// (traffic to it stays inside the host) and falls back to loopback; on each candidate it checks
-// that no other fake camera answers from that address, and waits for one to become free. CTest
-// also serialises the tests that use it with RESOURCE_LOCK aravis_gige_loopback.
+// broadcast port only and answer discovery while the first one serves its control traffic. It
+// serves on loopback only (tests never use another interface): CTest runs each test that uses it
+// in a network namespace of its own (OWN_NETWORK in cmake/GoniocalTest.cmake), or, without one,
+// serialises them; across processes it checks that no other fake camera answers from 127.0.0.1
+// and waits for it to go.
 #pragma once
 
-#include <arpa/inet.h>
 #include <arv.h>
-#include <ifaddrs.h>
-#include <netinet/in.h>
 
 #include <chrono>
 #include <functional>
@@ -26,23 +23,6 @@
 #include "camera/aravis_camera.h"
 
 namespace goniocal::testing {
-
-// Non-loopback IPv4 addresses of this host first, then 127.0.0.1.
-inline std::vector<std::string> local_addresses() {
-  std::vector<std::string> addresses;
-  ifaddrs* list = nullptr;
-  if (getifaddrs(&list) == 0) {
-    for (ifaddrs* i = list; i; i = i->ifa_next) {
-      if (!i->ifa_addr || i->ifa_addr->sa_family != AF_INET) continue;
-      char text[INET_ADDRSTRLEN];
-      inet_ntop(AF_INET, &reinterpret_cast<sockaddr_in*>(i->ifa_addr)->sin_addr, text, sizeof text);
-      if (std::string(text).rfind("127.", 0) != 0) addresses.emplace_back(text);
-    }
-    freeifaddrs(list);
-  }
-  addresses.emplace_back("127.0.0.1");
-  return addresses;
-}
 
 // True when discovery finds no GigE camera other than `serial` answering from `address`.
 inline bool no_other_camera_on(const std::string& address, const std::string& serial) {
@@ -62,17 +42,15 @@ class FakeGigECamera {
       : serial_(serial_prefix + std::to_string(getpid() % 100000)) {
     const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
     while (!camera_) {
-      for (const std::string& address : local_addresses()) {
-        camera_ = arv_gv_fake_camera_new_full(address.c_str(), serial_.c_str(), nullptr);
-        if (camera_ && arv_gv_fake_camera_is_running(camera_) && no_other_camera_on(address, serial_)) {
-          address_ = address;
-          break;
-        }
-        g_clear_object(&camera_);
+      const std::string address = "127.0.0.1";
+      camera_ = arv_gv_fake_camera_new_full(address.c_str(), serial_.c_str(), nullptr);
+      if (camera_ && arv_gv_fake_camera_is_running(camera_) && no_other_camera_on(address, serial_)) {
+        address_ = address;
+        break;
       }
-      if (camera_) break;
+      g_clear_object(&camera_);
       if (std::chrono::steady_clock::now() > deadline)
-        throw std::runtime_error("every local address had another fake GigE camera on port 3956 for 120 s");
+        throw std::runtime_error("another fake GigE camera held 127.0.0.1:3956 for 120 s");
       std::this_thread::sleep_for(std::chrono::milliseconds(500));
     }
     if (gvsp_lost_ratio > 0.0) g_object_set(camera_, "gvsp-lost-ratio", gvsp_lost_ratio, nullptr);
@@ -120,7 +98,7 @@ class FakeGigECameraProcess {
       : serial_(serial_prefix + std::to_string(getpid() % 100000)) {
     const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
     while (std::chrono::steady_clock::now() < deadline) {
-      for (const std::string& address : local_addresses()) {
+      for (const std::string address : {"127.0.0.1"}) {
         if (!no_other_camera_on(address, serial_)) continue;
         pid_ = fork();
         if (pid_ == 0) {
@@ -137,7 +115,7 @@ class FakeGigECameraProcess {
       }
       std::this_thread::sleep_for(std::chrono::milliseconds(500));
     }
-    throw std::runtime_error("arv-fake-gv-camera-0.8 found no free local address for 120 s");
+    throw std::runtime_error("arv-fake-gv-camera-0.8: another fake camera held 127.0.0.1:3956 for 120 s");
   }
   ~FakeGigECameraProcess() { kill_now(); }
   FakeGigECameraProcess(const FakeGigECameraProcess&) = delete;

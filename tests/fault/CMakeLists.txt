@@ -1,4 +1,4 @@
-# Fault injection against the emulated rig (shares the fake-camera port lock with e2e and camera).
+# Fault injection against the emulated rig (OWN_NETWORK, as e2e and camera).
 # run_check: a finished run against the ground truth (also goniocal-run-check, for tools/soak).
 add_library(goniocal_run_check STATIC run_check.cpp)
 target_include_directories(goniocal_run_check PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
@@ -12,7 +12,7 @@ foreach(pair IN ITEMS "fault_run_test;run_faults_test.cpp" "fault_soak_test;soak
   list(GET pair 0 name)
   list(GET pair 1 source)
   goniocal_add_gtest(${name} fault SOURCES ${source}
-    LIBS goniocal_run_check goniocal_test_support nlohmann_json::nlohmann_json TIMEOUT 900 RESOURCE_LOCK aravis_gige_loopback)
+    LIBS goniocal_run_check goniocal_test_support nlohmann_json::nlohmann_json TIMEOUT 900 OWN_NETWORK)
   target_compile_definitions(${name} PRIVATE GONIOCAL_CLI="$<TARGET_FILE:goniocal>"
     GONIOCAL_RIG_EMULATOR="$<TARGET_FILE:goniocal-rig-emulator>")
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests/e2e ${PROJECT_SOURCE_DIR}/tests/emulator)

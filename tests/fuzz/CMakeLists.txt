@@ -16,10 +16,12 @@ endif()
 find_program(GONIOCAL_CLANG NAMES clang clang-14 REQUIRED)
 find_program(GONIOCAL_CLANGXX NAMES clang++ clang++-14 REQUIRED)
 
-# Every target and its bounded run time in the suite, seconds.
+# Every target. In the suite each runs for GONIOCAL_FUZZ_SECONDS from its corpus (a smoke run:
+# what fuzzing found is replayed by fuzz_regression_test, and tools/fuzz runs them for hours).
+set(GONIOCAL_FUZZ_SECONDS 5 CACHE STRING "Bounded run time of each fuzz target in the suite, seconds")
 set(GONIOCAL_FUZZ_TARGETS
-  protocol_decoder:15 firmware_dispatch:20 observations_csv:10 plan:10 journal:10 result_json:10
-  spot:15 image_file:10 chessboard:15 scene:10 plant_config:10 firmware_image:10 an3155:15)
+  protocol_decoder firmware_dispatch observations_csv plan journal result_json
+  spot image_file chessboard scene plant_config firmware_image an3155)
 
 # The image and transport modules change often (new detector files): the fuzz project compiles
 # the sources the main build lists for them, as static libraries, so the link takes only what the
@@ -42,9 +44,7 @@ if(CMAKE_CXX_COMPILER_LAUNCHER)
 endif()
 set(fuzz_binary_dir ${CMAKE_BINARY_DIR}/fuzz-clang)
 set(fuzz_binaries)
-foreach(entry IN LISTS GONIOCAL_FUZZ_TARGETS)
-  string(REPLACE ":" ";" entry "${entry}")
-  list(GET entry 0 target)
+foreach(target IN LISTS GONIOCAL_FUZZ_TARGETS)
   list(APPEND fuzz_binaries ${fuzz_binary_dir}/${target}_fuzz)
 endforeach()
 ExternalProject_Add(goniocal_fuzz_targets
@@ -67,10 +67,8 @@ ExternalProject_Add(goniocal_fuzz_targets
   BUILD_BYPRODUCTS ${fuzz_binaries}
   USES_TERMINAL_BUILD ON)  # keeps the nested -j2 build out of the outer one's way
 
-foreach(entry IN LISTS GONIOCAL_FUZZ_TARGETS)
-  string(REPLACE ":" ";" entry "${entry}")
-  list(GET entry 0 target)
-  list(GET entry 1 seconds)
+foreach(target IN LISTS GONIOCAL_FUZZ_TARGETS)
+  set(seconds ${GONIOCAL_FUZZ_SECONDS})
   set(scratch ${CMAKE_CURRENT_BINARY_DIR}/corpus_${target})
   # -timeout: one input running longer than this is a hang and fails the test.
   goniocal_add_script_test(${target} fuzz
