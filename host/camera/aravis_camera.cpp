@@ -63,6 +63,7 @@ class AravisCamera final : public Camera {
       stop();
     } catch (...) {  // a vanished camera cannot be stopped; the objects are still freed below
     }
+    if (!control_lost_) restore();
     g_signal_handler_disconnect(arv_camera_get_device(camera_), control_lost_handler_);
     g_clear_object(&camera_);
   }
@@ -71,6 +72,7 @@ class AravisCamera final : public Camera {
 
   void configure(const CameraConfig& config) override {
     if (stream_) throw Error(ErrorKind::internal, name() + ": configure() while streaming");
+    save_settings();
     GError* error = nullptr;
     if (config.pixel_format) {
       arv_camera_set_pixel_format_from_string(camera_, to_string(*config.pixel_format).c_str(), &error);
@@ -211,6 +213,105 @@ class AravisCamera final : public Camera {
     }
   }
 
+  // What configure() and move_roi() change, as the camera had it before: put back when the camera
+  // is closed, so a run leaves the camera as it found it (free-running, full frame).
+  struct Saved {
+    std::string pixel_format;
+    gint x = 0, y = 0, width = 0, height = 0;
+    bool has_region = false;
+    std::optional<double> exposure_us, gain_db;
+    std::string trigger_mode, trigger_source, trigger_activation;
+  };
+
+  std::string feature_string(const char* feature) {
+    GError* error = nullptr;
+    if (!arv_camera_is_feature_available(camera_, feature, &error) || error) {
+      if (error) g_error_free(error);
+      return {};
+    }
+    const char* value = arv_camera_get_string(camera_, feature, &error);
+    if (error) {
+      g_error_free(error);
+      return {};
+    }
+    return or_empty(value);
+  }
+
+  void save_settings() {
+    if (saved_) return;
+    Saved s;
+    GError* error = nullptr;
+    const char* format = arv_camera_get_pixel_format_as_string(camera_, &error);
+    if (!error) s.pixel_format = or_empty(format);
+    g_clear_error(&error);
+    arv_camera_get_region(camera_, &s.x, &s.y, &s.width, &s.height, &error);
+    s.has_region = !error;
+    g_clear_error(&error);
+    const double exposure = arv_camera_get_exposure_time(camera_, &error);
+    if (!error) s.exposure_us = exposure;
+    g_clear_error(&error);
+    const double gain = arv_camera_get_gain(camera_, &error);
+    if (!error) s.gain_db = gain;
+    g_clear_error(&error);
+    if (arv_camera_is_feature_available(camera_, "TriggerSelector", &error) && !error) {
+      arv_camera_set_string(camera_, "TriggerSelector", "FrameStart", &error);
+      g_clear_error(&error);
+      s.trigger_mode = feature_string("TriggerMode");
+      s.trigger_source = feature_string("TriggerSource");
+      s.trigger_activation = feature_string("TriggerActivation");
+    }
+    g_clear_error(&error);
+    saved_ = s;
+  }
+
+  // Best effort: a camera that refuses a value now keeps what the run set. A camera that does
+  // not answer (gone, or being reopened after a fault) is left alone at once: each write to it
+  // would wait for its timeout.
+  void restore() {
+    if (!saved_) return;
+    const Saved s = *saved_;
+    saved_.reset();
+    GError* error = nullptr;
+    guint32 bootstrap = 0;
+    if (!arv_device_read_register(arv_camera_get_device(camera_), 0, &bootstrap, &error)) {
+      g_clear_error(&error);
+      return;
+    }
+    bool answering = true;
+    auto gone = [&] {
+      if (error && error->domain == ARV_DEVICE_ERROR &&
+          (error->code == ARV_DEVICE_ERROR_TIMEOUT || error->code == ARV_DEVICE_ERROR_NOT_CONNECTED))
+        answering = false;
+      g_clear_error(&error);
+      return !answering;
+    };
+    auto put = [&](const char* feature, const std::string& value) {
+      if (value.empty() || !answering) return;
+      arv_camera_set_string(camera_, feature, value.c_str(), &error);
+      gone();
+    };
+    put("TriggerSelector", "FrameStart");
+    put("TriggerMode", s.trigger_mode);
+    put("TriggerSource", s.trigger_source);
+    put("TriggerActivation", s.trigger_activation);
+    if (answering && !s.pixel_format.empty()) {
+      arv_camera_set_pixel_format_from_string(camera_, s.pixel_format.c_str(), &error);
+      gone();
+    }
+    if (answering && s.has_region) {
+      arv_camera_set_region(camera_, s.x, s.y, s.width, s.height, &error);
+      gone();
+    }
+    if (answering && s.exposure_us) {
+      arv_camera_set_exposure_time(camera_, *s.exposure_us, &error);
+      gone();
+    }
+    if (answering && s.gain_db) {
+      arv_camera_set_gain(camera_, *s.gain_db, &error);
+      gone();
+    }
+  }
+
   void set_feature(const char* feature, const std::string& value) {
     GError* error = nullptr;
     arv_camera_set_string(camera_, feature, value.c_str(), &error);
@@ -287,6 +388,7 @@ class AravisCamera final : public Camera {
   gulong control_lost_handler_ = 0;
   std::atomic<bool> control_lost_{false};
   int buffer_count_ = 16;
+  std::optional<Saved> saved_;
   mutable std::mutex stats_mutex_;
   StreamStats stats_;
   FrameIdUnwrapper ids_{16, true};  // GigE Vision 1.x block ids: 16 bits, 0 reserved

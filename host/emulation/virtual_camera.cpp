@@ -19,7 +19,7 @@ namespace goniocal::emulation {
 namespace {
 
 // The stock fake camera's GenICam description with Line0 given the value that makes the fake
-// camera wait for the TriggerSoftware register, and Software moved out of its way.
+// camera wait for the TriggerSoftware register, and Software left out (nothing would fire it).
 std::string rig_genicam_xml() {
   ArvFakeCamera* stock = arv_fake_camera_new("goniocal-xml");
   size_t size = 0;
@@ -32,8 +32,19 @@ std::string rig_genicam_xml() {
   if (a == std::string::npos || b == std::string::npos) {
     throw Error(ErrorKind::internal, "this Aravis' fake camera XML has no TriggerSource Line0/Software entries to rewire");
   }
-  text.replace(b, software.size(), "<EnumEntry Name=\"Software\" NameSpace=\"Standard\">\n\t\t\t<Value>2</Value>");
+  // Software is left out: in this camera it could only be a value nothing triggers, and a
+  // feature tree must offer only what works (Aravis's tools list and try every entry).
+  const size_t software_end = text.find("</EnumEntry>", b);
+  if (software_end == std::string::npos) {
+    throw Error(ErrorKind::internal, "this Aravis' fake camera XML has an unterminated TriggerSource Software entry");
+  }
+  // Same length as the original, so `b` still points at the Software entry.
   text.replace(a, line0.size(), "<EnumEntry Name=\"Line0\" NameSpace=\"Standard\">\n\t\t\t<Value>1</Value>");
+  size_t software_begin = b;
+  while (software_begin > 0 && (text[software_begin - 1] == '\t' || text[software_begin - 1] == ' ')) --software_begin;
+  size_t erase_end = software_end + std::string("</EnumEntry>").size();
+  if (erase_end < text.size() && text[erase_end] == '\n') ++erase_end;
+  text.erase(software_begin, erase_end - software_begin);
   return text;
 }
 
@@ -139,15 +150,21 @@ VirtualCamera::VirtualCamera(const VirtualCameraOptions& options) : options_(opt
                       .string();
   std::ofstream(genicam_path_) << rig_genicam_xml();
   camera_ = arv_gv_fake_camera_new_full(options.interface_address.c_str(), options.serial.c_str(), genicam_path_.c_str());
+  // The fake camera read its description while being made: the file goes now, so that no way of
+  // ending the emulator (kill -9 included) leaves it in the temporary directory.
+  std::error_code removed;
+  std::filesystem::remove(genicam_path_, removed);
   if (!camera_ || !arv_gv_fake_camera_is_running(camera_) || !ARV_IS_FAKE_CAMERA(arv_gv_fake_camera_get_fake_camera(camera_))) {
     g_clear_object(&camera_);
-    std::filesystem::remove(genicam_path_);
     ::close(lock_fd_);
     throw Error(ErrorKind::device, "the emulated camera cannot serve GigE Vision on " + options.interface_address +
                                        " (is another fake camera bound to port 3956?)");
   }
   // The default 25 Hz limit would add up to 40 ms between a trigger and its frame.
   arv_fake_camera_set_trigger_frequency(fake(), 2000.0);
+  // TriggerSource starts at a value the feature tree names (Line0), not at 0, which after the
+  // rewiring names no entry (Aravis's tools read "(null)").
+  arv_fake_camera_write_register(fake(), ARV_FAKE_CAMERA_REGISTER_TRIGGER_SOURCE, 1);
   render_thread_ = std::thread([this] { render_ahead(); });
   arv_fake_camera_set_fill_pattern(
       fake(),
@@ -165,8 +182,6 @@ VirtualCamera::~VirtualCamera() {
   render_wake_.notify_all();
   if (render_thread_.joinable()) render_thread_.join();
   vanish();
-  std::error_code ignored;
-  std::filesystem::remove(genicam_path_, ignored);
   ::close(lock_fd_);  // releases the address for the next emulator
 }
 

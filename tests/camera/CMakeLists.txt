@@ -6,3 +6,11 @@ goniocal_add_gtest(camera_unit_tests camera SOURCES pixel_format_test.cpp replay
 # Any other test that serves a GigE camera is OWN_NETWORK too.
 goniocal_add_gtest(camera_aravis_tests camera SOURCES aravis_fake_camera_test.cpp
   LIBS goniocal_camera goniocal_vision PkgConfig::ARAVIS TIMEOUT 400 OWN_NETWORK)
+
+# The emulated rig's camera as Aravis's own tools (arv-tool-0.8, arv-camera-test-0.8) see it.
+foreach(case feature_tree no_packet_socket genicam_file restored)
+  goniocal_add_script_test(rig_camera_${case} camera
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/rig_camera_tools_test.sh $<TARGET_FILE:goniocal> $<TARGET_FILE:goniocal-rig-emulator>
+            ${case}
+    TIMEOUT 120 OWN_NETWORK)
+endforeach()

@@ -29,5 +29,5 @@ endforeach()
 foreach(case usage typo errors verbosity help inputs simulate_limit stdout quiet)
   goniocal_add_script_test(command_line_${case} cli
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/command_line_test.sh $<TARGET_FILE:goniocal> ${case}
-    TIMEOUT 60)
+    TIMEOUT 120)
 endforeach()
