@@ -50,13 +50,13 @@ target_include_directories(fz_firmware PUBLIC ${src}/firmware/include ${src}/fir
                            ${src}/firmware/port/sim)
 target_link_libraries(fz_firmware PUBLIC fz_protocol)
 
-add_library(fz_io OBJECT ${src}/host/io/atomic_file.cpp)
+# io and imageio: every source the main build lists for them (passed in by tests/fuzz/CMakeLists.txt,
+# as for the image modules below), so a new file there cannot break this build.
+add_library(fz_io STATIC ${GONIOCAL_FUZZ_io_SOURCES})
 target_include_directories(fz_io PUBLIC ${src}/host)
 
 # The image file codec (libpng, libtiff, PGM by hand), which the image loaders below call.
-set(imageio_sources image_codec.cpp png_codec.cpp tiff_codec.cpp pgm_codec.cpp)
-list(TRANSFORM imageio_sources PREPEND ${src}/host/imageio/)
-add_library(fz_imageio STATIC ${imageio_sources})
+add_library(fz_imageio STATIC ${GONIOCAL_FUZZ_imageio_SOURCES})
 target_link_libraries(fz_imageio PUBLIC fz_io ${OpenCV_LIBS} PNG::PNG TIFF::TIFF)
 
 # The image modules: every source the main build lists for them (passed in by
