@@ -22,8 +22,9 @@ set(GONIOCAL_SANITIZE "" CACHE STRING "Sanitizers for the host build, e.g. addre
 option(GONIOCAL_CCACHE "Compile through ccache when it is installed" ON)
 find_program(GONIOCAL_CCACHE_PROGRAM ccache)
 if(GONIOCAL_CCACHE AND GONIOCAL_CCACHE_PROGRAM AND NOT CMAKE_C_COMPILER_LAUNCHER)
+  # No sloppiness: a header edited while a build runs must not be cached under its new contents.
   set(_goniocal_launcher ${CMAKE_COMMAND} -E env CCACHE_BASEDIR=${CMAKE_SOURCE_DIR} CCACHE_NOHASHDIR=1
-      CCACHE_SLOPPINESS=include_file_mtime,include_file_ctime,time_macros ${GONIOCAL_CCACHE_PROGRAM})
+      ${GONIOCAL_CCACHE_PROGRAM})
   set(CMAKE_C_COMPILER_LAUNCHER ${_goniocal_launcher})
   set(CMAKE_CXX_COMPILER_LAUNCHER ${_goniocal_launcher})
 endif()

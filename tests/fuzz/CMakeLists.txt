@@ -35,6 +35,10 @@ foreach(module io imageio vision chessboard transport)
   list(APPEND module_sources -DGONIOCAL_FUZZ_${module}_SOURCES=${files})
 endforeach()
 
+# io/build_info_values.h, which goniocal_io generates in its binary directory (host/io/CMakeLists.txt).
+get_target_property(io_binary_dir goniocal_io BINARY_DIR)
+list(APPEND module_sources -DGONIOCAL_FUZZ_io_GENERATED=${io_binary_dir}/generated)
+
 include(ExternalProject)
 # The outer build's compiler launcher (ccache, see the top-level CMakeLists.txt) for the clang build too.
 set(fuzz_launcher)
@@ -66,6 +70,7 @@ ExternalProject_Add(goniocal_fuzz_targets
   INSTALL_COMMAND ""
   BUILD_BYPRODUCTS ${fuzz_binaries}
   USES_TERMINAL_BUILD ON)  # keeps the nested -j2 build out of the outer one's way
+add_dependencies(goniocal_fuzz_targets goniocal_build_info)
 
 foreach(target IN LISTS GONIOCAL_FUZZ_TARGETS)
   set(seconds ${GONIOCAL_FUZZ_SECONDS})

@@ -54,6 +54,7 @@ target_link_libraries(fz_firmware PUBLIC fz_protocol)
 # as for the image modules below), so a new file there cannot break this build.
 add_library(fz_io STATIC ${GONIOCAL_FUZZ_io_SOURCES})
 target_include_directories(fz_io PUBLIC ${src}/host)
+target_include_directories(fz_io PRIVATE ${GONIOCAL_FUZZ_io_GENERATED})
 
 # The image file codec (libpng, libtiff, PGM by hand), which the image loaders below call.
 add_library(fz_imageio STATIC ${GONIOCAL_FUZZ_imageio_SOURCES})
