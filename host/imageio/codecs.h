@@ -21,10 +21,12 @@ void check_dimensions(const std::string& name, long long width, long long height
 bool is_png(std::string_view bytes);
 bool is_tiff(std::string_view bytes);
 bool is_pgm(std::string_view bytes);
+bool is_jpeg(std::string_view bytes);
 
 cv::Mat decode_png(std::string_view bytes, const std::string& name);
 cv::Mat decode_tiff(std::string_view bytes, const std::string& name);
 cv::Mat decode_pgm(std::string_view bytes, const std::string& name);
+cv::Mat decode_jpeg(std::string_view bytes, const std::string& name);  // 8-bit grey or BGR
 
 // `image` is CV_8U or CV_16U with 1-4 channels (checked by the caller).
 std::string encode_png_bytes(const cv::Mat& image);

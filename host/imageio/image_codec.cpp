@@ -48,7 +48,8 @@ cv::Mat decode_image(const std::string& bytes, const std::string& name) {
   if (detail::is_png(bytes)) return detail::decode_png(bytes, name);
   if (detail::is_tiff(bytes)) return detail::decode_tiff(bytes, name);
   if (detail::is_pgm(bytes)) return detail::decode_pgm(bytes, name);
-  detail::refuse(name, "PNG, TIFF or PGM expected");
+  if (detail::is_jpeg(bytes)) return detail::decode_jpeg(bytes, name);
+  detail::refuse(name, "PNG, TIFF, PGM or JPEG expected");
 }
 
 cv::Mat read_image(const std::filesystem::path& path) {

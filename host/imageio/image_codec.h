@@ -1,6 +1,6 @@
 // Image files without OpenCV's imgcodecs (whose Debian build links GDAL and ~114 more shared
 // libraries into every program that uses it): PNG and TIFF through libpng and libtiff, binary and
-// ASCII PGM by hand. Pixels are 8- or 16-bit; colour comes back in OpenCV's BGR(A) order.
+// ASCII PGM by hand, JPEG (reading only: camera photos) through libjpeg-turbo. Pixels are 8- or 16-bit; colour comes back in OpenCV's BGR(A) order.
 #pragma once
 
 #include <filesystem>
@@ -9,7 +9,7 @@
 
 namespace goniocal::imageio {
 
-// Decodes a PNG, TIFF or PGM file (recognised by its first bytes, not its name) as stored: 1
+// Decodes a PNG, TIFF, PGM or JPEG file (recognised by its first bytes, not its name) as stored: 1
 // (grey), 2 (grey + alpha), 3 (BGR) or 4 (BGRA) channels of CV_8U or CV_16U; palettes and
 // sub-byte depths are expanded to 8 bits. Throws Error(bad_input) naming the file when it is
 // missing, empty, of another format, damaged or too large (over 2^30 bytes of pixels).

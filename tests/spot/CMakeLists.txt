@@ -7,4 +7,4 @@ add_dependencies(spot_cli_tests goniocal)
 # The image codec (host/imageio) against OpenCV's imgcodecs, which it replaced: the one test
 # program that still loads imgcodecs (and GDAL behind it).
 goniocal_add_gtest(spot_image_codec_test spot SOURCES image_codec_test.cpp
-  LIBS goniocal_imageio opencv_imgcodecs TIFF::TIFF)
+  LIBS goniocal_imageio opencv_imgcodecs opencv_imgproc TIFF::TIFF)

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <random>
 #include <string>
 #include <tiffio.h>
@@ -140,6 +141,26 @@ TEST_F(ImageCodec, AsciiPgmWithCommentsAndATiledTiffAreRead) {
   EXPECT_TRUE(same_pixels(imageio::read_image(path("tiled.tif")), image));
 }
 
+TEST_F(ImageCodec, JpegPhotosReadAsOpenCvReadsThem) {
+  unsigned seed = 40;
+  for (int channels : {1, 3}) {
+    cv::Mat image = random_image(CV_8U, channels, seed++);
+    cv::GaussianBlur(image, image, cv::Size(5, 5), 1.5);  // photo-like, not white noise
+    const std::string file = path("photo" + std::to_string(channels) + ".jpg");
+    ASSERT_TRUE(cv::imwrite(file, image));
+    const cv::Mat ours = imageio::read_image(file);
+    const cv::Mat opencv = cv::imread(file, cv::IMREAD_UNCHANGED);
+    ASSERT_EQ(ours.type(), CV_8UC(channels)) << file;
+    EXPECT_LE(cv::norm(ours, opencv, cv::NORM_INF), 1.0) << file;  // the same libjpeg-turbo decodes both
+    EXPECT_LE(cv::norm(ours, image, cv::NORM_L1) / double(image.total() * image.channels()), 4.0) << file;
+  }
+  const std::string bytes = bytes_of(path("photo1.jpg"));
+  write_bytes("torn.jpg", bytes.substr(0, bytes.size() / 2));
+  expect_refused(path("torn.jpg"), "JPEG: ");
+  write_bytes("header.jpg", bytes.substr(0, 40));
+  expect_refused(path("header.jpg"), "JPEG: ");
+}
+
 TEST_F(ImageCodec, DamagedFilesAreBadInputNamingTheFile) {
   const cv::Mat image = random_image(CV_16U, 1, 5);
   for (const char* ext : {".png", ".tif", ".pgm"}) {
@@ -155,7 +176,7 @@ TEST_F(ImageCodec, DamagedFilesAreBadInputNamingTheFile) {
   expect_refused(path("crc.png"), "PNG: ");
 
   write_bytes("text.png", "this is not an image");
-  expect_refused(path("text.png"), "not a readable image (PNG, TIFF or PGM expected)");
+  expect_refused(path("text.png"), "not a readable image (PNG, TIFF, PGM or JPEG expected)");
   write_bytes("empty.png", "");
   expect_refused(path("empty.png"), "empty file");
   expect_refused(path("missing.png"), "no such image file");

@@ -24,6 +24,7 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc calib3d features2d aruco)
 find_package(PNG REQUIRED)
 find_package(TIFF REQUIRED)
+find_package(JPEG REQUIRED)
 if(NOT GONIOCAL_FUZZ_vision_SOURCES OR NOT GONIOCAL_FUZZ_chessboard_SOURCES OR NOT GONIOCAL_FUZZ_transport_SOURCES)
   message(FATAL_ERROR "configure through the main build (GONIOCAL_FUZZ=ON): it passes the module sources")
 endif()
@@ -58,7 +59,7 @@ target_include_directories(fz_io PRIVATE ${GONIOCAL_FUZZ_io_GENERATED})
 
 # The image file codec (libpng, libtiff, PGM by hand), which the image loaders below call.
 add_library(fz_imageio STATIC ${GONIOCAL_FUZZ_imageio_SOURCES})
-target_link_libraries(fz_imageio PUBLIC fz_io ${OpenCV_LIBS} PNG::PNG TIFF::TIFF)
+target_link_libraries(fz_imageio PUBLIC fz_io ${OpenCV_LIBS} PNG::PNG TIFF::TIFF JPEG::JPEG)
 
 # The image modules: every source the main build lists for them (passed in by
 # tests/fuzz/CMakeLists.txt), as static libraries, so a target links only what it uses.
