@@ -12,6 +12,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "chessboard/detect.h"
@@ -22,14 +23,17 @@ namespace goniocal::chessboard {
 namespace {
 
 constexpr double kSnap = 0.3;
+// The weaker candidates that complete a lattice: this fraction of the pre-selection threshold.
+constexpr double kWeakFraction = 0.25;
 
 struct Lattice {
   std::map<std::pair<int, int>, cv::Point2d> points;  // (i, j) -> pixel
   int min_i = 0, max_i = 0, min_j = 0, max_j = 0;
+  cv::Point2d v1, v2;  // the seed's steps along i and j
 };
 
-// Grows a lattice from a seed and two neighbours; false if the seed does not make one.
-bool grow(const std::vector<CornerCandidate>& cands, std::size_t seed, Lattice& lat) {
+// A lattice of one point, the seed, with its steps to two neighbours; false if it has none.
+bool seed_lattice(const std::vector<CornerCandidate>& cands, std::size_t seed, Lattice& lat) {
   const cv::Point2d p0 = cands[seed].position;
   // Nearest neighbours of the seed.
   std::vector<std::pair<double, std::size_t>> near;
@@ -47,9 +51,20 @@ bool grow(const std::vector<CornerCandidate>& cands, std::size_t seed, Lattice& 
     if (sine > 0.85 && ratio < 2.0) v2 = v, found = true;  // not the diagonal (sine 0.7)
   }
   if (!found) return false;
+  // i cross j keeps the image's handedness, so that the board's four turns cover every lattice
+  // (a camera does not mirror).
+  if (v1.x * v2.y - v1.y * v2.x < 0) std::swap(v1, v2);
   lat = {};
   lat.points[{0, 0}] = p0;
-  std::vector<std::pair<int, int>> queue = {{0, 0}};
+  lat.v1 = v1, lat.v2 = v2;
+  return true;
+}
+
+// Grows the lattice from every point it has: each step predicts the next point from the last
+// two and snaps to a candidate within kSnap of the spacing. False when it runs away (a texture).
+bool extend(const std::vector<CornerCandidate>& cands, Lattice& lat) {
+  std::vector<std::pair<int, int>> queue;
+  for (const auto& kv : lat.points) queue.push_back(kv.first);
   auto snap = [&](cv::Point2d pred, double spacing, cv::Point2d& out) {
     double best = kSnap * spacing;
     bool any = false;
@@ -69,7 +84,7 @@ bool grow(const std::vector<CornerCandidate>& cands, std::size_t seed, Lattice& 
       // Step from the opposite neighbour if known (follows perspective), else the seed's vector.
       std::pair<int, int> back{i - s[0], j - s[1]};
       cv::Point2d step = lat.points.count(back) ? here - lat.points[back]
-                                                : (s[0] != 0 ? v1 * s[0] : v2 * s[1]);
+                                                : (s[0] != 0 ? lat.v1 * s[0] : lat.v2 * s[1]);
       cv::Point2d at;
       if (!snap(here + step, cv::norm(step), at)) continue;
       // The same candidate must not be two lattice points.
@@ -81,11 +96,99 @@ bool grow(const std::vector<CornerCandidate>& cands, std::size_t seed, Lattice& 
       if (lat.points.size() > 4000) return false;
     }
   }
+  lat.min_i = lat.max_i = lat.points.begin()->first.first;
+  lat.min_j = lat.max_j = lat.points.begin()->first.second;
   for (const auto& kv : lat.points) {
     lat.min_i = std::min(lat.min_i, kv.first.first), lat.max_i = std::max(lat.max_i, kv.first.first);
     lat.min_j = std::min(lat.min_j, kv.first.second), lat.max_j = std::max(lat.max_j, kv.first.second);
   }
   return true;
+}
+
+// A window of the lattice: ni x nj points starting at (i0, j0).
+struct Window {
+  int i0 = 0, j0 = 0, ni = 0, nj = 0;
+};
+
+bool has(const Lattice& lat, int i, int j) { return lat.points.count({i, j}) != 0; }
+
+// Every fully populated window of the asked size (either way round) in the lattice.
+std::vector<Window> complete_windows(const Lattice& lat, int cols, int rows) {
+  std::vector<Window> out;
+  for (int turn = 0; turn < (cols == rows ? 1 : 2); ++turn) {
+    const int ni = turn == 0 ? cols : rows, nj = turn == 0 ? rows : cols;
+    for (int i0 = lat.min_i; i0 + ni - 1 <= lat.max_i; ++i0) {
+      for (int j0 = lat.min_j; j0 + nj - 1 <= lat.max_j; ++j0) {
+        bool full = true;
+        for (int i = i0; i < i0 + ni && full; ++i) {
+          for (int j = j0; j < j0 + nj && full; ++j) full = has(lat, i, j);
+        }
+        if (full) out.push_back({i0, j0, ni, nj});
+      }
+    }
+  }
+  return out;
+}
+
+// Whether the checker pattern goes on beyond the window: a board larger than the window has
+// squares of alternating colour one line beyond the window's outermost squares, a board of the
+// window's size has its margin there (stray lattice points beyond a board's edge, where its
+// outer squares meet the margin and the background, fill some of the next line but never
+// continue the pattern). Squares are sampled through the homography of the window's points;
+// a side whose squares lie outside the image does not count as going on.
+bool pattern_goes_on(const cv::Mat& grey, const Lattice& lat, const Window& w) {
+  std::vector<cv::Point2f> src, dst;
+  for (int i = w.i0; i < w.i0 + w.ni; ++i) {
+    for (int j = w.j0; j < w.j0 + w.nj; ++j) {
+      src.emplace_back(static_cast<float>(i), static_cast<float>(j));
+      dst.emplace_back(lat.points.at({i, j}));
+    }
+  }
+  const cv::Mat hm = cv::findHomography(src, dst, 0);
+  if (hm.empty()) return false;
+  const cv::Matx33d h(hm);
+  // Mean grey of the square centred at lattice point (x, y) (half-integers), NaN off the image.
+  auto square = [&](double x, double y) {
+    const cv::Point2d c = apply_homography(h, {x, y});
+    const double side = std::min(cv::norm(apply_homography(h, {x + 0.5, y}) - apply_homography(h, {x - 0.5, y})),
+                                 cv::norm(apply_homography(h, {x, y + 0.5}) - apply_homography(h, {x, y - 0.5})));
+    return patch_mean(grey, c, std::max(1, static_cast<int>(0.15 * side)));
+  };
+  // The window's own squares set the colours: parity p of (floor x + floor y) is black or white.
+  double sum[2] = {0, 0};
+  int count[2] = {0, 0};
+  for (int i = w.i0; i + 1 < w.i0 + w.ni; ++i) {
+    for (int j = w.j0; j + 1 < w.j0 + w.nj; ++j) {
+      const double v = square(i + 0.5, j + 0.5);
+      if (!std::isnan(v)) sum[(i + j) & 1] += v, ++count[(i + j) & 1];
+    }
+  }
+  if (count[0] == 0 || count[1] == 0) return false;
+  const int dark = sum[0] / count[0] < sum[1] / count[1] ? 0 : 1;
+  const double contrast = std::abs(sum[0] / count[0] - sum[1] / count[1]);
+  // The squares between the first and second lines beyond each side.
+  const int i1 = w.i0 + w.ni - 1, j1 = w.j0 + w.nj - 1;
+  const struct {
+    bool along_j;  // the side runs along j (beyond an i side)
+    double beyond;
+  } sides[4] = {{true, w.i0 - 1.5}, {true, i1 + 1.5}, {false, w.j0 - 1.5}, {false, j1 + 1.5}};
+  for (const auto& side : sides) {
+    double dark_sum = 0, light_sum = 0;
+    int dark_n = 0, light_n = 0, expected = 0;
+    const int from = side.along_j ? w.j0 - 1 : w.i0 - 1, to = side.along_j ? j1 + 1 : i1 + 1;
+    for (int k = from; k < to; ++k) {
+      const double x = side.along_j ? side.beyond : k + 0.5, y = side.along_j ? k + 0.5 : side.beyond;
+      ++expected;
+      const double v = square(x, y);
+      if (std::isnan(v)) continue;
+      const int parity = (static_cast<int>(std::floor(x)) + static_cast<int>(std::floor(y))) & 1;
+      if (parity == dark) dark_sum += v, ++dark_n;
+      else light_sum += v, ++light_n;
+    }
+    if (dark_n + light_n < expected / 2 || dark_n == 0 || light_n == 0) continue;
+    if (light_sum / light_n - dark_sum / dark_n > 0.5 * contrast) return true;
+  }
+  return false;
 }
 
 }  // namespace
@@ -103,22 +206,49 @@ Detection detect_plain(const cv::Mat& grey, const PlainBoard& board, const Detec
     // Level pixel x is the full-resolution block whose centre is factor * x + (factor - 1) / 2.
     for (auto& c : cands) c.position = c.position * factor + cv::Point2d(1, 1) * ((factor - 1) / 2);
     det.candidates = static_cast<int>(cands.size());
+    // Weaker candidates, computed when a lattice needs them: the corners a strong lattice lacks
+    // (under a steep view, in the shade, near the board's edge) are often only weak.
+    std::vector<CornerCandidate> weak;
+    bool weak_found = false;
     // Seeds: the strongest candidates; the first lattice of the right size wins.
     for (std::size_t seed = 0; seed < std::min<std::size_t>(cands.size(), 40); ++seed) {
       Lattice lat;
-      if (!grow(cands, seed, lat)) continue;
-      int ni = lat.max_i - lat.min_i + 1, nj = lat.max_j - lat.min_j + 1;
+      if (!seed_lattice(cands, seed, lat) || !extend(cands, lat)) continue;
       if (static_cast<int>(lat.points.size()) < std::max(6, want / 2)) continue;
-      bool fits = static_cast<int>(lat.points.size()) == want &&
-                  ((ni == board.inner_cols && nj == board.inner_rows) ||
-                   (ni == board.inner_rows && nj == board.inner_cols));
-      if (!fits) {
-        last_reason = "a grid of " + std::to_string(std::max(ni, nj)) + "x" + std::to_string(std::min(ni, nj)) + " (" +
-                      std::to_string(lat.points.size()) + " corners) was found, not the " +
-                      std::to_string(board.inner_cols) + "x" + std::to_string(board.inner_rows) +
-                      " asked for (partly hidden, or a board of another size)";
+      // The asked-for grid inside the lattice: exactly one complete window of its size, and no
+      // line beyond it that a larger board would fill.
+      std::vector<Window> windows = complete_windows(lat, board.inner_cols, board.inner_rows);
+      if (windows.empty()) {
+        // A lattice smaller than the board or with holes: grow it on the weaker candidates too.
+        if (!weak_found) {
+          weak = find_corner_candidates(level, {0, 0, level.cols, level.rows}, window, kWeakFraction * options.preselect_mu);
+          for (auto& c : weak) c.position = c.position * factor + cv::Point2d(1, 1) * ((factor - 1) / 2);
+          weak_found = true;
+        }
+        if (!extend(weak, lat)) continue;
+        windows = complete_windows(lat, board.inner_cols, board.inner_rows);
+      }
+      const int li = lat.max_i - lat.min_i + 1, lj = lat.max_j - lat.min_j + 1;
+      const std::string found = "a grid of " + std::to_string(std::max(li, lj)) + "x" + std::to_string(std::min(li, lj)) +
+                                " (" + std::to_string(lat.points.size()) + " corners)";
+      const std::string asked = std::to_string(board.inner_cols) + "x" + std::to_string(board.inner_rows);
+      if (windows.empty()) {
+        last_reason = found + " was found, not the " + asked + " asked for (partly hidden, or a board of another size)";
         continue;
       }
+      // Of several windows (a lattice with strays along an edge), the one the pattern ends
+      // around; none when the board is larger than the one asked for.
+      std::vector<Window> bounded;
+      for (const Window& w : windows) {
+        if (!pattern_goes_on(grey, lat, w)) bounded.push_back(w);
+      }
+      if (bounded.size() != 1) {
+        last_reason = found + " was found, larger than the " + asked +
+                      " asked for (a board of another size: give its inner corners)";
+        continue;
+      }
+      const Window w = bounded.front();
+      const int ni = w.ni, nj = w.nj, min_i = w.i0, max_i = w.i0 + w.ni - 1, min_j = w.j0, max_j = w.j0 + w.nj - 1;
       // Orientations: lattice (i, j) -> board (c, r). Rows must run along the longer side when
       // the sizes differ; a camera does not mirror, so only turns are allowed.
       struct Orientation {
@@ -138,10 +268,10 @@ Detection detect_plain(const cv::Mat& grey, const PlainBoard& board, const Detec
           for (int r = 1; r <= rows; ++r) {
             int i = 0, j = 0;
             switch (turn) {
-              case 0: i = lat.min_i + c - 1, j = lat.min_j + r - 1; break;
-              case 1: i = lat.max_i - (r - 1), j = lat.min_j + c - 1; break;
-              case 2: i = lat.max_i - (c - 1), j = lat.max_j - (r - 1); break;
-              default: i = lat.min_i + r - 1, j = lat.max_j - (c - 1); break;
+              case 0: i = min_i + c - 1, j = min_j + r - 1; break;
+              case 1: i = max_i - (r - 1), j = min_j + c - 1; break;
+              case 2: i = max_i - (c - 1), j = max_j - (r - 1); break;
+              default: i = min_i + r - 1, j = max_j - (c - 1); break;
             }
             int id = (r - 1) * board.inner_cols + (c - 1);
             o.corners[static_cast<std::size_t>(id)] = {id, pos(i, j), 0.0};

@@ -10,3 +10,4 @@ add_dependencies(chessboard_cli_test goniocal)
 goniocal_add_gtest(chessboard_charuco_test chessboard SOURCES charuco_test.cpp
   LIBS goniocal_chessboard nlohmann_json::nlohmann_json)
 goniocal_add_gtest(chessboard_calibrate_sigma_test chessboard SOURCES calibrate_sigma_test.cpp LIBS goniocal_chessboard)
+goniocal_add_gtest(chessboard_photos_test chessboard SOURCES photos_test.cpp LIBS goniocal_chessboard)
