@@ -815,6 +815,12 @@ RunSummary Session::measure_all() {
             log(std::string("camera reopen failed: ") + again.what());
           }
         }
+      } catch (const link::CommandRefused& e) {
+        // A MOVE or TRIGGER refused because a fault latched between two commands (an E-stop
+        // pressed while the table was at rest) is that fault: it needs a person, as one reported
+        // by its event does.
+        if (e.kind() != ErrorKind::rig_fault) throw;
+        stop_for_person("the rig refused a command at position " + std::to_string(position.index));
       } catch (const Error& e) {
         if (e.kind() != ErrorKind::communication && e.kind() != ErrorKind::device) throw;
         if (attempt >= options_.max_attempts) {

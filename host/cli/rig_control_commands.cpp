@@ -318,6 +318,7 @@ void add_rig_control_commands(CLI::App& app, int& exit_code) {
   auto* emulator = app.add_subcommand("emulator", "Run the rig firmware on a simulated table (see goniocal-emulator --help)");
   emulator->allow_extras();
   emulator->prefix_command();
+  emulator->fallthrough(false);  // every word after "emulator" is the emulator's, not goniocal's
   emulator->set_help_flag();  // --help goes to the emulator's own usage
   emulator->callback([&exit_code, emulator] {
     std::vector<std::string> args = emulator->remaining();
