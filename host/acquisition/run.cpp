@@ -31,6 +31,7 @@
 #include "io/atomic_file.h"
 #include "io/error.h"
 #include "io/progress.h"
+#include "io/provenance.h"
 #include "link/rig_link.h"
 #include "model/camera_model.h"
 #include "report/report.h"
@@ -51,15 +52,6 @@ constexpr auto kPrimeTimeout = 300ms;   // the throw-away frame after a stream s
 constexpr double kExpectedCentroidNoisePx = 0.06;  // the published experiment's residual RMS
 
 uint64_t now_ns() { return static_cast<uint64_t>(camera::host_time_ns()); }
-
-std::string utc_now() {
-  const std::time_t t = std::time(nullptr);
-  std::tm tm{};
-  gmtime_r(&t, &tm);
-  char text[32];
-  std::strftime(text, sizeof text, "%Y-%m-%dT%H:%M:%SZ", &tm);
-  return text;
-}
 
 __attribute__((format(printf, 1, 2))) std::string fmt(const char* format, ...) {
   char text[512];
@@ -696,7 +688,7 @@ void Session::start_pass(int pass) {
 }
 
 RunSummary Session::run() {
-  const std::string started = utc_now();
+  const std::string started = io::utc_now_iso8601();
   try {
     RunSummary summary = measure_all();
     write_stats(started, "completed", "");
@@ -716,7 +708,7 @@ void Session::write_stats(const std::string& started, const std::string& ended, 
     if (before.is_object() && before.contains("sessions") && before["sessions"].is_array()) all = before;
   }
   json session = {{"started_utc", started},
-                  {"ended_utc", utc_now()},
+                  {"ended_utc", io::utc_now_iso8601()},
                   {"ended", ended},
                   {"reason", reason},
                   {"resumed", options_.resume},
