@@ -14,6 +14,7 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
 option(GONIOCAL_WERROR "Treat warnings as errors" OFF)
 option(GONIOCAL_FUZZ "Build libFuzzer targets (needs clang)" OFF)
+option(GONIOCAL_TESTS "Build the tests in tests/ (the package preset leaves them out)" ON)
 option(GONIOCAL_BENCH "Build the benchmarks in bench/ (the sanitizer presets leave them out)" ON)
 set(GONIOCAL_SANITIZE "" CACHE STRING "Sanitizers for the host build, e.g. address,undefined or thread")
 
@@ -30,6 +31,7 @@ if(GONIOCAL_CCACHE AND GONIOCAL_CCACHE_PROGRAM AND NOT CMAKE_C_COMPILER_LAUNCHER
 endif()
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+include(GNUInstallDirs)  # FHS install paths (packaging/CMakeLists.txt; goniocal flash's firmware directory)
 include(GoniocalWarnings)
 
 if(CMAKE_CROSSCOMPILING)
@@ -51,7 +53,10 @@ include(GoniocalStaticChecks)
 add_subdirectory(protocol)
 add_subdirectory(firmware)
 add_subdirectory(host)
-add_subdirectory(tests)
+add_subdirectory(packaging)  # cmake --install and the Debian packages (docs/packaging.md)
+if(GONIOCAL_TESTS)
+  add_subdirectory(tests)
+endif()
 if(GONIOCAL_BENCH AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists.txt)
   add_subdirectory(bench)
 endif()

@@ -1,7 +1,9 @@
-// `goniocal flash FIRMWARE --port P`: update the rig controller through its ROM bootloader.
+// `goniocal flash [FIRMWARE] --port P`: update the rig controller through its ROM bootloader.
+// Without FIRMWARE it flashes the installed image (the goniocal-firmware package's).
 #include <CLI/CLI.hpp>
 #include <chrono>
 #include <cstdio>
+#include <filesystem>
 #include <nlohmann/json.hpp>
 #include <thread>
 
@@ -31,8 +33,36 @@ struct FlashCommandOptions {
   bool no_confirm = false;
   bool unprotect = false;
   bool yes = false;
+  bool dry_run = false;
   bool json_output = false;
 };
+
+constexpr const char* kInstalledImage = "goniocal-fw-stm32f4.elf";
+
+// Where an installed image is looked for: beside the installed program (a prefix moved as a
+// whole still finds its own firmware), then under the prefix this program was built for.
+std::vector<std::filesystem::path> installed_image_candidates() {
+  namespace fs = std::filesystem;
+  std::vector<fs::path> candidates;
+  std::error_code error;
+  const fs::path program = fs::read_symlink("/proc/self/exe", error);
+  if (!error) candidates.push_back((program.parent_path() / GONIOCAL_FIRMWARE_DIR_FROM_BINDIR / kInstalledImage).lexically_normal());
+  const fs::path configured = fs::path(GONIOCAL_FIRMWARE_DIR) / kInstalledImage;
+  if (candidates.empty() || candidates.front() != configured) candidates.push_back(configured);
+  return candidates;
+}
+
+// FIRMWARE when given; else the installed image, which must be this host's version.
+std::string image_to_flash(const FlashCommandOptions& o) {
+  if (!o.firmware.empty()) return o.firmware;
+  std::string looked;
+  for (const auto& candidate : installed_image_candidates()) {
+    if (std::filesystem::is_regular_file(candidate)) return candidate.string();
+    looked += (looked.empty() ? "" : ", ") + candidate.string();
+  }
+  throw Error(ErrorKind::usage, "no firmware image given and none is installed (looked for " + looked +
+                                    "): give the image's path, or install the goniocal-firmware package");
+}
 
 // Is a ROM bootloader answering on the port (the chip waits there after a failed flash)?
 bool bootloader_answers(const FlashCommandOptions& o) {
@@ -100,17 +130,39 @@ json confirm_running(const FlashCommandOptions& o, const flash::FirmwareRecord& 
 }
 
 void run_flash(const FlashCommandOptions& o) {
-  const flash::FirmwareImage image = flash::load_firmware_image(o.firmware);
+  const std::string image_path = image_to_flash(o);
+  const flash::FirmwareImage image = flash::load_firmware_image(image_path);
   flash::FlashOptions options;
   const flash::FirmwareRecord record = flash::check_image_fits_target(image, options.target);
+  if (o.firmware.empty() && record.firmware_version != GONIOCAL_VERSION) {
+    throw Error(ErrorKind::incompatible, "the installed image " + image_path + " is firmware " + record.firmware_version +
+                                             ", this host is goniocal " + GONIOCAL_VERSION +
+                                             ": install the matching goniocal-firmware, or give the image's path");
+  }
   if (!o.json_output) {
-    io::info("image: %s, firmware %s (%s), board %s, %zu bytes", o.firmware.c_str(), record.firmware_version.c_str(),
+    io::info("image: %s, firmware %s (%s), board %s, %zu bytes", image_path.c_str(), record.firmware_version.c_str(),
              record.build_id.c_str(), record.board_name.c_str(), image.bytes.size());
   }
-  json out = {{"image", o.firmware},
+  json out = {{"image", image_path},
               {"image_firmware_version", record.firmware_version},
               {"image_build_id", record.build_id},
+              {"image_board", record.board_name},
               {"image_bytes", image.bytes.size()}};
+  if (o.dry_run) {
+    // What would happen, from the image alone: the port is not opened.
+    json sectors = json::array();
+    for (uint16_t s : options.target.sectors_covering(image.base, image.bytes.size())) sectors.push_back(s);
+    out["sectors_to_erase"] = sectors;
+    out["port"] = o.rig.port.empty() ? json(nullptr) : json(o.rig.port);
+    out["dry_run"] = true;
+    if (o.json_output) std::printf("%s\n", out.dump(2).c_str());
+    else std::printf("would flash %s (firmware %s, build %s, board %s, %zu bytes at %s) into sectors %s%s\n",
+                     image_path.c_str(), record.firmware_version.c_str(), record.build_id.c_str(),
+                     record.board_name.c_str(), image.bytes.size(), flash::hex32(image.base).c_str(),
+                     sectors.dump().c_str(), o.rig.port.empty() ? "" : (" of the rig on " + o.rig.port).c_str());
+    return;
+  }
+  if (o.rig.port.empty()) throw Error(ErrorKind::usage, "--port is required (only --dry-run goes without)");
 
   if (o.entry == "protocol") {
     try {
@@ -182,8 +234,10 @@ void run_flash(const FlashCommandOptions& o) {
 void add_flash_commands(CLI::App& app, int& exit_code) {
   auto o = std::make_shared<FlashCommandOptions>();
   auto* cmd = app.add_subcommand("flash", "Write a firmware image (.bin, .hex, .elf) into the rig controller");
-  cmd->add_option("firmware", o->firmware, "Firmware image")->required()->check(CLI::ExistingFile);
+  shown_default(cmd->add_option("firmware", o->firmware, "Firmware image")->check(CLI::ExistingFile),
+                std::string("the installed ") + GONIOCAL_FIRMWARE_DIR + "/" + kInstalledImage);
   add_rig_port_options(*cmd, o->rig);
+  cmd->get_option("--port")->required(false);  // --dry-run needs none; run_flash asks for it
   cmd->add_option("--entry", o->entry,
                   "How to reach the ROM bootloader: protocol (ask the running firmware), lines (DTR/RTS), "
                   "none (already there: BOOT0 high and reset); protocol also finds a chip already waiting in its "
@@ -200,8 +254,11 @@ void add_flash_commands(CLI::App& app, int& exit_code) {
                 "If the chip is read-protected, lift the protection first: that MASS-ERASES the whole flash "
                 "(asks to type 'erase')");
   cmd->add_flag("--yes", o->yes, "Confirm --unprotect without asking");
+  cmd->add_flag("--dry-run", o->dry_run, "Check the image and say what would be flashed; open no port");
   cmd->add_flag("--json", o->json_output, "Print the result as JSON");
-  examples(cmd, {"goniocal flash goniocal_fw_stm32f4.elf --port /dev/ttyUSB0",
+  examples(cmd, {"goniocal flash --port /dev/goniocal-rig                 # the installed goniocal-firmware image",
+                 "goniocal flash --dry-run                                # which image, which sectors; flashes nothing",
+                 "goniocal flash goniocal-fw-stm32f4.elf --port /dev/ttyUSB0",
                  "goniocal flash fw.bin --port /dev/ttyUSB0 --entry none     # BOOT0 held high, board reset",
                  "goniocal flash fw.hex --port /dev/ttyUSB0 --lines '-rts&dtr,rts:rts'",
                  "goniocal flash fw.elf --port /dev/ttyUSB0 --unprotect      # a read-protected chip (erases it)"});

@@ -1,5 +1,5 @@
 # The STM32F405 firmware image (cross configure only: cmake --preset stm32f4).
-# Produces goniocal-fw-stm32f4.elf/.bin/.hex, stamps the version record and checks the budget.
+# Produces goniocal-fw-stm32f4.elf/.bin/.hex (and the record as .json), stamps the version record and checks the budget.
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
 
 set(port_dir ${CMAKE_CURRENT_SOURCE_DIR})
@@ -38,8 +38,9 @@ add_custom_command(TARGET goniocal_fw_stm32f4 POST_BUILD
   COMMAND ${Python3_EXECUTABLE} ${port_dir}/tools/stamp_image.py
           --elf $<TARGET_FILE:goniocal_fw_stm32f4> --objcopy ${CMAKE_OBJCOPY}
           --source-dir ${PROJECT_SOURCE_DIR} --bin ${out}.bin --hex ${out}.hex
+          --record-json ${out}.json
   COMMAND ${CMAKE_COMMAND} -DELF=$<TARGET_FILE:goniocal_fw_stm32f4> -DSIZE_TOOL=${CMAKE_SIZE}
           -P ${port_dir}/check_image_size.cmake
-  BYPRODUCTS ${out}.bin ${out}.hex
-  COMMENT "Stamping ${image} (version record, .bin, .hex) and checking the size budget"
+  BYPRODUCTS ${out}.bin ${out}.hex ${out}.json
+  COMMENT "Stamping ${image} (version record, .bin, .hex, .json) and checking the size budget"
   VERBATIM)

@@ -28,6 +28,7 @@ ExternalProject_Add(goniocal_fw_stm32f4_image
   BUILD_ALWAYS ON # the inner build decides what is out of date
   INSTALL_COMMAND ""
   BUILD_BYPRODUCTS ${_stm32_elf} ${_stm32_bin} ${_stm32_image_dir}/goniocal-fw-stm32f4.hex
+                   ${_stm32_image_dir}/goniocal-fw-stm32f4.json
   USES_TERMINAL_BUILD ON) # shows the size report; also keeps the nested build out of -j2's way
 
 set_property(GLOBAL PROPERTY GONIOCAL_STM32F4_ELF ${_stm32_elf})

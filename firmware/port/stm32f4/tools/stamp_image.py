@@ -6,6 +6,8 @@ fields that must not force a recompile: image size, git build id, image CRC and 
 .elf is updated in place (objcopy --update-section), so .elf, .bin and .hex carry the same record.
 """
 import argparse
+import hashlib
+import json
 import os
 import struct
 import subprocess
@@ -111,6 +113,24 @@ def objcopy(tool, *args):
         fail(f"{tool} {' '.join(args)} failed: {result.stderr.strip()}")
 
 
+def write_record_json(path, fields, files):
+    """The version record beside the image (the packaged firmware's), written atomically."""
+    document = dict(fields)
+    document["image_crc32"] = f"0x{fields['image_crc32']:08x}"
+    document["build_id32"] = f"0x{fields['build_id32']:08x}"
+    document["sha256"] = {}
+    for name in files:
+        with open(name, "rb") as f:
+            document["sha256"][os.path.basename(name)] = hashlib.sha256(f.read()).hexdigest()
+    partial = path + ".partial"
+    with open(partial, "w", encoding="ascii") as f:
+        json.dump(document, f, indent=2)
+        f.write("\n")
+        f.flush()
+        os.fsync(f.fileno())
+    os.replace(partial, path)
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--elf", required=True)
@@ -118,6 +138,7 @@ def main():
     parser.add_argument("--source-dir", required=True, help="git tree the build id comes from")
     parser.add_argument("--bin", required=True)
     parser.add_argument("--hex", required=True)
+    parser.add_argument("--record-json", help="also write the record and the files' SHA-256 as JSON")
     args = parser.parse_args()
 
     with tempfile.TemporaryDirectory() as tmp:
@@ -141,6 +162,8 @@ def main():
         fields = read_record(final)
     except ValueError as error:
         fail(f"{args.bin}: {error}")
+    if args.record_json:
+        write_record_json(args.record_json, fields, [args.elf, args.bin, args.hex])
     print(f"stamped {os.path.basename(args.elf)}: {fields['image_size']} bytes, "
           f"crc32 0x{fields['image_crc32']:08x}, build {fields['build_id']}")
 
