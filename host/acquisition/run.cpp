@@ -223,7 +223,7 @@ void Session::prepare_directory() {
       throw Error(ErrorKind::usage, "run directory '" + dir.string() +
                                         "' already holds a journal: resume it with --resume, or choose a new directory");
     }
-    fs::create_directories(dir);
+    io::create_directories_durably(dir);  // its entry in the parent too: a power cut keeps the run
     io::write_file_atomically(dir / "plan.json", plan_to_json(plan_));
   }
   journal_ = std::make_unique<JournalWriter>(dir / "journal");
@@ -643,7 +643,7 @@ Observation Session::measure_board_view(const PlannedPosition& position) {
 void Session::keep_frame(const PlannedPosition& position, const camera::Frame& frame) {
   const std::string png = imageio::encode_png(frame.image);
   const auto dir = options_.directory / "frames";
-  std::filesystem::create_directories(dir);
+  io::create_directories_durably(dir);
   char name[96];
   std::snprintf(name, sizeof name, "%05d_x%d_y%d.png", position.index, roi_.x, roi_.y);
   io::write_file_atomically(dir / name, png);

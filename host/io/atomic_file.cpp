@@ -7,6 +7,7 @@
 #include <cerrno>
 #include <cstring>
 #include <string>
+#include <vector>
 
 #include "io/error.h"
 #include "io/verbosity.h"
@@ -31,6 +32,22 @@ void sync_parent_directory(const std::filesystem::path& path) {
     fail("cannot sync directory", dir, err);
   }
   ::close(fd);
+}
+
+void create_directories_durably(const std::filesystem::path& dir) {
+  namespace fs = std::filesystem;
+  std::vector<fs::path> made;  // innermost first
+  for (fs::path p = dir; !p.empty(); p = p.parent_path()) {
+    std::error_code ec;
+    if (fs::is_directory(p, ec)) break;
+    made.push_back(p);
+    if (p == p.parent_path()) break;
+  }
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec) fail("cannot create directory", dir, ec.value());
+  // Outermost first: a directory's entry is synced into a parent that is itself durable.
+  for (auto it = made.rbegin(); it != made.rend(); ++it) sync_parent_directory(*it);
 }
 
 void write_file_atomically(const std::filesystem::path& path, std::string_view contents) {

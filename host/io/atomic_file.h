@@ -14,4 +14,9 @@ void write_file_atomically(const std::filesystem::path& path, std::string_view c
 // fsyncs the directory that holds `path`, so a rename or a new file survives a power cut.
 void sync_parent_directory(const std::filesystem::path& path);
 
+// Creates `dir` and any missing parents (as std::filesystem::create_directories) so that they
+// survive a power cut: each directory made is fsync'd into its parent (a new directory's entry
+// is only durable once its parent is synced). Throws Error(io) naming the directory.
+void create_directories_durably(const std::filesystem::path& dir);
+
 }  // namespace goniocal::io

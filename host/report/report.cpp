@@ -225,9 +225,7 @@ std::string summary_markdown(const CalibrationResult& r, const std::vector<std::
 }  // namespace
 
 ReportFiles write_report(const CalibrationResult& r, const std::filesystem::path& directory) {
-  std::error_code ec;
-  std::filesystem::create_directories(directory, ec);
-  if (ec) throw Error(ErrorKind::io, directory.string() + ": cannot create the report directory: " + ec.message());
+  io::create_directories_durably(directory);
   if (r.camera.width <= 0 || r.camera.height <= 0) throw Error(ErrorKind::bad_input, "report: the result has no camera size");
   ReportFiles files;
   std::vector<std::string> names;
