@@ -3,6 +3,7 @@
 #include "stm32rom.h"
 
 #include <errno.h>
+#include <fcntl.h>
 #include <stdio.h>
 #include <string.h>
 #include <unistd.h>
@@ -441,24 +442,70 @@ int stm32rom_load_image(struct stm32rom* rom, const char* path) {
   return 0;
 }
 
+static int write_all_to(int fd, const uint8_t* bytes, size_t length) {
+  while (length > 0) {
+    const ssize_t n = write(fd, bytes, length);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      return -1;
+    }
+    bytes += n;
+    length -= (size_t)n;
+  }
+  return 0;
+}
+
+/* fsyncs the directory holding `path`: a rename is durable only once its directory is. */
+static int sync_directory_of(const char* path) {
+  char dir[4096];
+  const char* slash = strrchr(path, '/');
+  if (!slash) {
+    snprintf(dir, sizeof dir, ".");
+  } else if (slash == path) {
+    snprintf(dir, sizeof dir, "/");
+  } else if ((size_t)(slash - path) < sizeof dir) {
+    memcpy(dir, path, (size_t)(slash - path));
+    dir[slash - path] = '\0';
+  } else {
+    errno = ENAMETOOLONG;
+    return -1;
+  }
+  const int fd = open(dir, O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (fd < 0) return -1;
+  const int ok = fsync(fd) == 0 || errno == EINVAL;
+  const int err = errno;
+  close(fd);
+  errno = err;
+  return ok ? 0 : -1;
+}
+
 int stm32rom_save_image(struct stm32rom* rom, const char* path) {
   char temp[4096];
   if (snprintf(temp, sizeof temp, "%s.tmp", path) >= (int)sizeof temp) {
     errno = ENAMETOOLONG;
     return -1;
   }
-  FILE* f = fopen(temp, "wb");
-  if (!f) return -1;
-  int ok = fwrite(rom->flash, 1, sizeof rom->flash, f) == sizeof rom->flash &&
-           fwrite(rom->option_bytes, 1, sizeof rom->option_bytes, f) == sizeof rom->option_bytes &&
-           fflush(f) == 0 && fsync(fileno(f)) == 0;
-  if (fclose(f) != 0) ok = 0;
-  if (!ok || rename(temp, path) != 0) {
-    const int err = errno;
+  const int fd = open(temp, O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) return -1;
+  int ok = write_all_to(fd, rom->flash, sizeof rom->flash) == 0 &&
+           write_all_to(fd, rom->option_bytes, sizeof rom->option_bytes) == 0 && fsync(fd) == 0;
+  int err = errno;
+  if (close(fd) != 0 && ok) {
+    ok = 0;
+    err = errno;
+  }
+  if (ok && rename(temp, path) != 0) {
+    ok = 0;
+    err = errno;
+  }
+  if (!ok) {
     unlink(temp);
     errno = err;
     return -1;
   }
+  /* The new image is complete on disk; its name is once the directory is synced (without it a
+   * power cut could bring back the old image, or none). */
+  if (sync_directory_of(path) != 0) return -1;
   rom->flash_dirty = false;
   return 0;
 }

@@ -112,8 +112,9 @@ bool stm32rom_read_protected(const struct stm32rom* rom);
 
 /* The chip's non-volatile state as a file: the 1 MiB flash followed by the 16 option bytes.
  * load: returns 0, or -1 with errno set (ENOENT: no file, the chip stays erased; EINVAL: a file
- * of the wrong size). save: writes a temporary file, fsyncs and renames it over `path`, so a
- * killed emulator never leaves a torn image; returns 0 or -1 with errno set. */
+ * of the wrong size). save: writes a temporary file, fsyncs and renames it over `path`, then
+ * fsyncs the directory, so neither a killed emulator nor a power cut leaves a torn image, and
+ * the new one is kept once save returns; returns 0 or -1 with errno set. */
 int stm32rom_load_image(struct stm32rom* rom, const char* path);
 int stm32rom_save_image(struct stm32rom* rom, const char* path);
 

@@ -20,7 +20,7 @@ goniocal_add_script_test(power_loss resume OWN_NETWORK TIMEOUT 300
           --resumes 0 --kinds torn,solving --seed 1)
 # The replay's model and the io layer's syncs through it, on small programs with known outcomes.
 add_executable(power_loss_probe power_loss_probe.cpp)
-target_link_libraries(power_loss_probe PRIVATE goniocal_acquisition goniocal_io)
+target_link_libraries(power_loss_probe PRIVATE goniocal_acquisition goniocal_io goniocal_stm32rom)
 goniocal_warnings(power_loss_probe)
 goniocal_add_gtest(power_loss_model_test resume SOURCES power_loss_model_test.cpp
   LIBS goniocal_power_loss goniocal_acquisition goniocal_test_support TIMEOUT 120)

@@ -142,5 +142,35 @@ TEST(PowerLossModel, EveryJournalLineSyncedSurvivesAndATornOneIsNeverData) {
   EXPECT_GT(torn, 0u);
 }
 
+// goniocal-stm32rom keeps the chip's flash in a file (1 MiB + 16 option bytes) across runs.
+TEST(PowerLossModel, TheRomModelsFlashImageIsTheOldOrTheNewWholeAndTheNewOnceSaved) {
+  TempDir dir;
+  const auto ops = traced(dir, "rom-image");
+  pl::Replay replay(ops);
+  std::mt19937 rng(3);
+  const size_t image_size = 1024 * 1024 + 16;
+  std::set<int> seen;
+  for (size_t end = 1; end <= ops.size(); ++end) {
+    replay.advance_to(end);
+    for (int k = 0; k < 3; ++k) {
+      const fs::path state = dir / "state";
+      fs::remove_all(state);
+      replay.build(state, k == 0 ? pl::Cut::worst : pl::Cut::random, rng);
+      const auto image = contents(state / "flash.bin");
+      if (!image) continue;
+      ASSERT_EQ(image->size(), image_size) << "a torn image after operation " << end;
+      seen.insert((*image)[0]);
+    }
+  }
+  // The second save returned: its image must survive the worst cut (this needs the directory
+  // fsync after the rename).
+  const fs::path state = dir / "final";
+  replay.build(state, pl::Cut::worst, rng);
+  const auto image = contents(state / "flash.bin");
+  ASSERT_TRUE(image.has_value()) << "the saved image is gone after a power cut";
+  EXPECT_EQ((*image)[0], 2);
+  EXPECT_EQ(seen, (std::set<int>{1, 2}));
+}
+
 }  // namespace
 }  // namespace goniocal

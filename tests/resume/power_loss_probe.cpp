@@ -11,6 +11,14 @@
 #include "acquisition/journal.h"
 #include "io/atomic_file.h"
 
+extern "C" {
+#include "stm32rom.h"
+}
+
+namespace {
+void no_transmit(void*, const uint8_t*, size_t) {}
+}  // namespace
+
 int main(int argc, char** argv) {
   if (argc != 3) {
     std::fprintf(stderr, "usage: power_loss_probe MODE ROOT\n");
@@ -35,6 +43,14 @@ int main(int argc, char** argv) {
   } else if (mode == "journal") {
     goniocal::acquisition::JournalWriter journal(root / "journal");
     for (int i = 0; i < 3; ++i) journal.append(goniocal::acquisition::JournalNote{"note", "line " + std::to_string(i), 0});
+  } else if (mode == "rom-image") {  // goniocal-stm32rom's flash image, saved twice
+    static struct stm32rom rom;  // 1.2 MiB: not on the stack
+    stm32rom_init(&rom, no_transmit, nullptr);
+    const std::string image = (root / "flash.bin").string();
+    for (uint8_t version = 1; version <= 2; ++version) {
+      rom.flash[0] = version;
+      if (stm32rom_save_image(&rom, image.c_str()) != 0) return 1;
+    }
   } else {
     std::fprintf(stderr, "power_loss_probe: unknown mode '%s'\n", mode.c_str());
     return 2;
