@@ -17,7 +17,7 @@ add_dependencies(goniocal-power-loss goniocal goniocal-rig-emulator goniocal_pow
 goniocal_add_script_test(power_loss resume OWN_NETWORK TIMEOUT 300
   COMMAND goniocal-power-loss --cli $<TARGET_FILE:goniocal> --rig $<TARGET_FILE:goniocal-rig-emulator>
           --shim $<TARGET_FILE:goniocal_power_loss_trace> --psi -2 2 2 --phi -2 2 2 --between 1 --random-cuts 1
-          --resumes 0 --kinds torn,solving --seed 1)
+          --resumes 0 --kinds torn,solving --nested 1 --seed 1)
 # The replay's model and the io layer's syncs through it, on small programs with known outcomes.
 add_executable(power_loss_probe power_loss_probe.cpp)
 target_link_libraries(power_loss_probe PRIVATE goniocal_acquisition goniocal_io goniocal_stm32rom)

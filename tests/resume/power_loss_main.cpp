@@ -6,7 +6,7 @@
 //
 //   goniocal-power-loss --cli goniocal --rig goniocal-rig-emulator --shim libgoniocal_power_loss_trace.so
 //       [--work DIR] [--psi FROM TO STEP] [--phi FROM TO STEP] [--between N] [--random-cuts N]
-//       [--resumes N] [--kinds torn,mid-run,solving|none] [--seed N] [--json FILE]
+//       [--resumes N] [--nested N] [--nested-resumes N] [--kinds torn,mid-run,solving|none] [--seed N] [--json FILE]
 //
 // On each state: every position whose journal line was fdatasync'd is there, once, byte for byte;
 // the journal reads back as nothing but lines the run wrote whole (a torn line is never data);
@@ -22,6 +22,7 @@
 #include <cstdlib>
 #include <fstream>
 #include <iostream>
+#include <optional>
 #include <random>
 #include <set>
 #include <sstream>
@@ -48,6 +49,8 @@ struct Options {
   int random_cuts = 1;  // random states per crash point, besides the worst one
   int resumes = 0;      // states resumed with goniocal run --resume, spread over the run (besides
                         // the first of each kind: torn journal, mid-run, solving)
+  int nested = 0;       // resumes traced in turn, and the states a cut during them leaves checked
+  int nested_resumes = 0;  // states of each such resume resumed again
   unsigned seed = 1;
   std::set<std::string> kinds = {"torn", "mid-run", "solving"};  // first states of these kinds resumed
 };
@@ -78,6 +81,7 @@ struct Totals {
   size_t crash_points = 0, states = 0, resumed = 0, resumes_refused = 0;
   size_t acknowledged = 0, lost = 0, torn_read_as_data = 0, atomic_mixed = 0, atomic_missing = 0;
   size_t temporaries_left = 0, torn_lines_cut = 0, writes_torn = 0, writes_zeroed = 0;
+  size_t nested_traces = 0, nested_crash_points = 0, nested_states = 0;
   std::vector<std::string> failures;
 };
 
@@ -85,13 +89,23 @@ struct Context {
   Options options;
   fs::path work;
   std::string pty, camera, truth;
-  std::string final_journal;  // the traced run's journal when it finished
   std::set<int> planned;
+  std::mt19937 rng;
+  Totals t;
+  bool keep_failures = false;
+  int failed = 0;
+  int nested_left = 0;  // resumes still to be traced and cut in turn
 };
 
-// Checks one built state; `resume` also runs goniocal run --resume on it.
-void check_state(Context& c, const pl::Replay& replay, const fs::path& state, const std::string& label, bool resume,
-                 Totals& t) {
+void explore(Context& c, const std::vector<pl::Op>& ops, const std::string& final_journal, int depth,
+             const std::string& prefix);
+
+// Checks one built state; `resume` also runs goniocal run --resume on it (traced, and its own
+// crash states explored, while --nested allows). `final_journal`: the traced session's journal
+// when it finished.
+void check_state(Context& c, const pl::Replay& replay, const fs::path& state, const std::string& final_journal,
+                 int depth, const std::string& label, bool resume) {
+  Totals& t = c.t;
   auto fail = [&](const std::string& why) { t.failures.push_back(label + ": " + why); };
   const fs::path run = state / "run";
   const fs::path scratch = c.work / "scratch-journal";
@@ -99,6 +113,7 @@ void check_state(Context& c, const pl::Replay& replay, const fs::path& state, co
   const bool has_journal = replay.durable_data("run/journal", durable);
   const std::set<int> acked = has_journal ? positions_in(durable, scratch) : std::set<int>{};
   t.acknowledged += acked.size();
+  const std::string before = fs::exists(run / "journal") ? read_file(run / "journal") : "";
 
   // The journal as it lies on disk.
   size_t kept_bytes = 0;
@@ -110,7 +125,7 @@ void check_state(Context& c, const pl::Replay& replay, const fs::path& state, co
       kept_bytes = contents.valid_bytes;
       t.torn_lines_cut += contents.torn_bytes > 0;
       for (const auto& o : contents.observations) on_disk.insert(o.index);
-      if (c.final_journal.compare(0, kept_bytes, text, 0, kept_bytes) != 0) {
+      if (final_journal.compare(0, kept_bytes, text, 0, kept_bytes) != 0) {
         ++t.torn_read_as_data;
         fail("the journal reads as data bytes the run never wrote whole there");
       }
@@ -150,7 +165,14 @@ void check_state(Context& c, const pl::Replay& replay, const fs::path& state, co
   ++t.resumed;
   std::vector<std::string> argv = {c.options.cli, "run", "--resume", run.string(), "--port", c.pty, "--camera",
                                    c.camera, "--no-progress"};
-  const auto r = run_command(argv, std::chrono::seconds(300));
+  const bool trace = c.nested_left > 0 && depth == 0;
+  const fs::path nested_log = c.work / ("trace-nested-" + std::to_string(t.nested_traces) + ".log");
+  goniocal::testing::CommandResult r;
+  {
+    std::optional<pl::TracedChildren> tracing;
+    if (trace) tracing.emplace(c.options.shim, state, nested_log);
+    r = run_command(argv, std::chrono::seconds(300));
+  }
   if (r.exit_code != 0) {
     if (acked.empty() && !fs::exists(run / "plan.json")) {
       ++t.resumes_refused;  // nothing was journaled yet: the run is simply started again
@@ -162,12 +184,90 @@ void check_state(Context& c, const pl::Replay& replay, const fs::path& state, co
   const goniocal::fault::RunCheck check = goniocal::fault::check_run(run, c.truth);
   if (!check.ok()) fail("after the resume: " + goniocal::fault::to_json(check));
   const std::string after = read_file(run / "journal");
-  const std::string before = fs::exists(state / "journal-before") ? read_file(state / "journal-before") : "";
   if (after.compare(0, kept_bytes, before, 0, kept_bytes) != 0) fail("the resume changed journal lines it kept");
   try {
     goniocal::calib::read_result_json(run / "RESULT.json");
   } catch (const std::exception& e) {
     fail(std::string("RESULT.json after the resume: ") + e.what());
+  }
+  if (!trace) return;
+  // The power fails again, this time during the resume (cutting off a torn line, measuring the
+  // rest, solving): the same checks on every state it could leave.
+  --c.nested_left;
+  ++t.nested_traces;
+  std::vector<pl::Op> nested;
+  try {
+    nested = pl::read_trace(nested_log);
+  } catch (const std::exception& e) {
+    fail(e.what());
+    return;
+  }
+  explore(c, nested, after, depth + 1, label + ", then during its resume: ");
+}
+
+// Crash points of one traced session: right after every sync, random moments between two syncs,
+// and the end; at each the worst state and --random-cuts random ones, all checked.
+void explore(Context& c, const std::vector<pl::Op>& ops, const std::string& final_journal, int depth,
+             const std::string& prefix) {
+  const Options& o = c.options;
+  Totals& t = c.t;
+  const std::vector<size_t> syncs = pl::sync_points(ops);
+  std::set<size_t> points(syncs.begin(), syncs.end());
+  size_t previous = 1;
+  for (size_t s : syncs) {
+    for (int k = 0; k < o.between && s > previous + 1; ++k) {
+      points.insert(std::uniform_int_distribution<size_t>(previous + 1, s - 1)(c.rng));
+    }
+    previous = s;
+  }
+  points.insert(ops.size());  // the session's very end
+  (depth == 0 ? t.crash_points : t.nested_crash_points) += points.size();
+  const size_t total_states = points.size() * static_cast<size_t>(1 + o.random_cuts);
+  // Resumed states: spread evenly over the run, random cuts preferred (they tear writes).
+  std::set<size_t> resume_at;
+  const int resumes = depth == 0 ? o.resumes : o.nested_resumes;
+  for (int k = 0; k < resumes && total_states > 0; ++k) {
+    size_t at = (static_cast<size_t>(k) * 2 + 1) * total_states / (static_cast<size_t>(resumes) * 2);
+    if (o.random_cuts > 0 && at % static_cast<size_t>(1 + o.random_cuts) == 0) ++at;
+    resume_at.insert(std::min(at, total_states - 1));
+  }
+
+  pl::Replay replay(ops);
+  size_t state_number = 0;
+  std::set<std::string> resumed_kinds;
+  for (size_t point : points) {
+    replay.advance_to(point);
+    for (int cut = 0; cut <= o.random_cuts; ++cut, ++state_number) {
+      const fs::path state = c.work / ("state-" + std::to_string(depth));
+      fs::remove_all(state);
+      const pl::StateInfo info = replay.build(state, cut == 0 ? pl::Cut::worst : pl::Cut::random, c.rng);
+      ++(depth == 0 ? t.states : t.nested_states);
+      t.writes_torn += info.writes_torn;
+      t.writes_zeroed += info.writes_zeroed;
+      const std::string label = prefix + "state " + std::to_string(state_number) + " (" + (cut == 0 ? "worst" : "random") +
+                                " cut after operation " + std::to_string(point) + " of " + std::to_string(ops.size()) + ")";
+      // Besides the evenly spread ones, the first state of each kind that matters is resumed: a
+      // journal ending in a torn line, a cut in the middle of measuring with nothing unsynced
+      // kept, and every position journaled but no RESULT.json yet.
+      std::string journal_text;
+      const bool has_journal = fs::exists(state / "run" / "journal");
+      if (has_journal) journal_text = read_file(state / "run" / "journal");
+      const bool torn = has_journal && !journal_text.empty() && journal_text.back() != '\n';
+      const size_t kept = has_journal ? static_cast<size_t>(std::count(journal_text.begin(), journal_text.end(), '\n')) : 0;
+      std::string kind;
+      if (torn) kind = "torn";
+      else if (cut == 0 && kept > 1 && kept * 2 >= c.planned.size() && kept < c.planned.size()) kind = "mid-run";
+      else if (kept >= c.planned.size() && !fs::exists(state / "run" / "RESULT.json")) kind = "solving";
+      const bool first_of_kind = depth == 0 && o.kinds.count(kind) && resumed_kinds.insert(kind).second;
+      const size_t failures = t.failures.size();
+      check_state(c, replay, state, final_journal, depth, label + (first_of_kind ? " [" + kind + "]" : ""),
+                  resume_at.count(state_number) > 0 || first_of_kind);
+      if (t.failures.size() > failures && fs::exists(state)) {
+        const fs::path keep = c.work / ("failed-" + std::to_string(c.failed++));
+        fs::rename(state, keep);
+        if (c.keep_failures) t.failures.back() += " (kept in " + keep.string() + ")";
+      }
+    }
   }
 }
 
@@ -196,6 +296,8 @@ int main(int argc, char** argv) {
       else if (a == "--between") o.between = std::stoi(value());
       else if (a == "--random-cuts") o.random_cuts = std::stoi(value());
       else if (a == "--resumes") o.resumes = std::stoi(value());
+      else if (a == "--nested") o.nested = std::stoi(value());
+      else if (a == "--nested-resumes") o.nested_resumes = std::stoi(value());
       else if (a == "--kinds") {
         o.kinds.clear();
         std::istringstream list(value());
@@ -249,10 +351,9 @@ int main(int argc, char** argv) {
     std::cerr << "goniocal-power-loss: the traced run failed (exit " << traced_run.exit_code << "): " << traced_run.err;
     return 1;
   }
-  c.final_journal = read_file(traced / "run" / "journal");
-  c.planned = positions_in(c.final_journal, c.work / "scratch-journal");
+  const std::string final_journal = read_file(traced / "run" / "journal");
+  c.planned = positions_in(final_journal, c.work / "scratch-journal");
 
-  Totals t;
   std::vector<pl::Op> ops;
   try {
     ops = pl::read_trace(trace);
@@ -260,72 +361,20 @@ int main(int argc, char** argv) {
     std::cerr << "goniocal-power-loss: " << e.what() << "\n";
     return 1;
   }
-  // Crash points: right after every sync, and random moments between two syncs.
-  std::mt19937 rng(o.seed);
   const std::vector<size_t> syncs = pl::sync_points(ops);
-  std::set<size_t> points(syncs.begin(), syncs.end());
-  size_t previous = 1;
-  for (size_t s : syncs) {
-    for (int k = 0; k < o.between && s > previous + 1; ++k) {
-      points.insert(std::uniform_int_distribution<size_t>(previous + 1, s - 1)(rng));
-    }
-    previous = s;
-  }
-  points.insert(ops.size());  // the run's very end
-  t.crash_points = points.size();
-  const size_t total_states = points.size() * static_cast<size_t>(1 + o.random_cuts);
-  // Resumed states: spread evenly over the run, random cuts preferred (they tear writes).
-  std::set<size_t> resume_at;
-  for (int k = 0; k < o.resumes && total_states > 0; ++k) {
-    size_t at = (static_cast<size_t>(k) * 2 + 1) * total_states / (static_cast<size_t>(o.resumes) * 2);
-    if (o.random_cuts > 0 && at % static_cast<size_t>(1 + o.random_cuts) == 0) ++at;
-    resume_at.insert(std::min(at, total_states - 1));
-  }
-
-  pl::Replay replay(ops);
-  size_t state_number = 0;
-  std::set<std::string> resumed_kinds;
-  for (size_t point : points) {
-    replay.advance_to(point);
-    for (int cut = 0; cut <= o.random_cuts; ++cut, ++state_number) {
-      const fs::path state = c.work / "state";
-      fs::remove_all(state);
-      const pl::StateInfo info = replay.build(state, cut == 0 ? pl::Cut::worst : pl::Cut::random, rng);
-      ++t.states;
-      t.writes_torn += info.writes_torn;
-      t.writes_zeroed += info.writes_zeroed;
-      if (fs::exists(state / "run" / "journal")) fs::copy_file(state / "run" / "journal", state / "journal-before");
-      const std::string label = "state " + std::to_string(state_number) + " (" + (cut == 0 ? "worst" : "random") +
-                                " cut after operation " + std::to_string(point) + " of " + std::to_string(ops.size()) + ")";
-      // Besides the evenly spread ones, the first state of each kind that matters is resumed: a
-      // journal ending in a torn line, a cut in the middle of measuring with nothing unsynced
-      // kept, and every position journaled but no RESULT.json yet.
-      std::string journal_text, synced_result;
-      const bool has_journal = fs::exists(state / "run" / "journal");
-      if (has_journal) journal_text = read_file(state / "run" / "journal");
-      const bool torn = has_journal && !journal_text.empty() && journal_text.back() != '\n';
-      const size_t kept = has_journal ? static_cast<size_t>(std::count(journal_text.begin(), journal_text.end(), '\n')) : 0;
-      std::string kind;
-      if (torn) kind = "torn";
-      else if (cut == 0 && kept > 1 && kept * 2 >= c.planned.size() && kept < c.planned.size()) kind = "mid-run";
-      else if (kept >= c.planned.size() && !fs::exists(state / "run" / "RESULT.json")) kind = "solving";
-      const bool first_of_kind = o.kinds.count(kind) && resumed_kinds.insert(kind).second;
-      const size_t failures = t.failures.size();
-      check_state(c, replay, state, label + (first_of_kind ? " [" + kind + "]" : ""),
-                  resume_at.count(state_number) > 0 || first_of_kind, t);
-      if (t.failures.size() > failures) {
-        const fs::path keep = c.work / ("failed-" + std::to_string(state_number));
-        fs::rename(state, keep);
-        if (!temp) t.failures.back() += " (kept in " + keep.string() + ")";
-      }
-    }
-  }
+  c.rng.seed(o.seed);
+  c.keep_failures = !temp;
+  c.nested_left = o.nested;
+  explore(c, ops, final_journal, 0, "");
+  const Totals& t = c.t;
 
   std::ostringstream report;
   report << "| power loss (" << c.planned.size() << " positions, " << ops.size() << " file operations, "
          << syncs.size() << " syncs) | count |\n| --- | ---: |\n"
          << "| crash points tried | " << t.crash_points << " |\n"
          << "| states built (worst cut + " << o.random_cuts << " random per point) | " << t.states << " |\n"
+         << "| resumes traced and cut in turn: crash points / states | " << t.nested_traces << ": "
+         << t.nested_crash_points << " / " << t.nested_states << " |\n"
          << "| writes torn / zeroed in them | " << t.writes_torn << " / " << t.writes_zeroed << " |\n"
          << "| states whose journal ended in a torn line (cut off on reading) | " << t.torn_lines_cut << " |\n"
          << "| states resumed with goniocal run --resume (refused: nothing journaled yet) | " << t.resumed << " ("
@@ -342,7 +391,8 @@ int main(int argc, char** argv) {
     std::ostringstream j;
     j << "{\"positions\": " << c.planned.size() << ", \"operations\": " << ops.size() << ", \"syncs\": " << syncs.size()
       << ", \"crash_points\": " << t.crash_points << ", \"states\": " << t.states << ", \"resumed\": " << t.resumed
-      << ", \"resumes_refused\": " << t.resumes_refused << ", \"acknowledged\": " << t.acknowledged << ", \"lost\": " << t.lost
+      << ", \"nested_traces\": " << t.nested_traces << ", \"nested_crash_points\": " << t.nested_crash_points
+      << ", \"nested_states\": " << t.nested_states << ", \"resumes_refused\": " << t.resumes_refused << ", \"acknowledged\": " << t.acknowledged << ", \"lost\": " << t.lost
       << ", \"torn_read_as_data\": " << t.torn_read_as_data << ", \"atomic_mixed\": " << t.atomic_mixed
       << ", \"atomic_missing\": " << t.atomic_missing << ", \"failures\": " << t.failures.size() << "}\n";
     write_file(o.json, j.str());

@@ -278,7 +278,12 @@ void Replay::apply(const Op& op, size_t index) {
       const int to = parent_of(op.path2, to_leaf);
       const int n = lookup(op.path);
       if (n < 0) throw std::runtime_error("power-loss replay: rename of '" + op.path + "', which the replay does not hold");
-      if (!nodes_[static_cast<size_t>(n)].dir) versions_[op.path2].insert(nodes_[static_cast<size_t>(n)].current);
+      if (!nodes_[static_cast<size_t>(n)].dir) {
+        // The file it replaces is the old version (from before the trace, or never renamed).
+        const int old = lookup(op.path2);
+        if (old >= 0 && !nodes_[static_cast<size_t>(old)].dir) versions_[op.path2].insert(nodes_[static_cast<size_t>(old)].current);
+        versions_[op.path2].insert(nodes_[static_cast<size_t>(n)].current);
+      }
       Node& f = nodes_[static_cast<size_t>(from)];
       if (from == to) {
         f.entries.erase(from_leaf);

@@ -74,7 +74,8 @@ class Replay {
   bool durably_named(const std::string& path, std::string& data) const;
   // The current (volatile) contents of `path`, as the program sees it.
   bool current_data(const std::string& path, std::string& data) const;
-  // Every complete version renamed onto `path` so far (atomic replacements).
+  // Every complete version renamed onto `path` so far (atomic replacements), and the file each
+  // first rename replaced.
   const std::map<std::string, std::set<std::string>>& renamed_versions() const { return versions_; }
 
  private:
