@@ -67,4 +67,8 @@ Plan parse_plan(const std::string& json_text, const std::string& source);
 Plan load_plan(const std::string& path);
 std::string plan_to_json(const Plan& plan);
 
+// What a dry run prints: the positions, the estimated duration on a real table, and the
+// uncertainty the plan can give (its grid simulated at the published centroid noise and solved).
+std::string describe_plan(const Plan& plan);
+
 }  // namespace goniocal::acquisition

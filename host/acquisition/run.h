@@ -5,8 +5,9 @@
 // The run directory holds everything: plan.json, rig.json (the rig and camera identity),
 // journal (append-only), observations.csv, RESULT.json and the exports, and run_stats.json: one
 // entry per session (completed or stopped) with the positions measured, the retries by cause
-// and the link's and camera's counters. --resume continues a
-// run from its journal: every completed position is kept once, the interrupted one is redone.
+// and the link's and camera's counters (run_stats.h). --resume continues a run from its
+// journal: every completed position is kept once, the interrupted one is redone. The solve at
+// the end is solve_run.h's.
 #pragma once
 
 #include <filesystem>
@@ -40,24 +41,17 @@ struct RunSummary {
   std::map<std::string, size_t> retries;  // attempts_redone by cause (see run_stats.json)
   size_t camera_reopens = 0;
   double max_drift_px = 0;        // largest zero-position spot drift
-  std::filesystem::path result;   // RESULT.json
+  std::filesystem::path result;   // RESULT.json; empty when stopped on request
+  // Set when SIGINT or SIGTERM stopped the run after the position in hand (stop_request.h):
+  // what happened and the exact command that continues the run. `goniocal run` then exits
+  // kExitStoppedOnRequest.
+  std::string stopped_on_request;
 };
+
+constexpr int kExitStoppedOnRequest = 130;  // 128 + SIGINT, as a shell reports Ctrl-C
 
 // Runs (or resumes) a calibration. Throws Error with a message that says what to do when it
 // must stop: rig fault (7), lost rig (5), lost camera (4). The journal stays consistent.
 RunSummary run_calibration(const Plan& plan, const RunOptions& options);
-
-// Solves what the journal of a run directory holds and writes observations.csv, RESULT.json,
-// the exports and the report. Used at the end of a run and by `goniocal solve RUN_DIR`.
-std::filesystem::path solve_run_directory(const std::filesystem::path& directory, const Plan& plan,
-                                          const std::function<void(const std::string&)>& log);
-
-// The largest distance of a zero-position spot from the first one of its pass, pixels: the
-// drift of camera, table or LED over the run.
-struct JournalContents;
-double max_zero_drift_px(const JournalContents& journal);
-
-// What a dry run prints: the positions, the estimated duration, the expected uncertainty.
-std::string describe_plan(const Plan& plan);
 
 }  // namespace goniocal::acquisition

@@ -15,7 +15,7 @@
 #include "io/error.h"
 #include "io/progress.h"
 #include "io/verbosity.h"
-#include "link/rig_link.h"
+#include "rig/rig_client.h"
 #include "transport/transport.h"
 
 namespace goniocal::cli {
@@ -97,17 +97,16 @@ bool confirm_mass_erase(const FlashCommandOptions& o) {
 // Asks the running firmware to jump to the ROM bootloader; returns what it ran before.
 json enter_through_protocol(const FlashCommandOptions& o) {
   auto rig = open_rig(o.rig);
-  const gp_identify_reply before = rig->identity();
+  const rig::RigIdentity before = rig->info();
   rig->enter_bootloader();
   rig.reset();  // closes the port: the bootloader speaks AN3155 on it from now on
   std::this_thread::sleep_for(std::chrono::milliseconds(200));
-  return {{"firmware_version", link::text_field(before.firmware_version, sizeof before.firmware_version)},
-          {"build_id", link::text_field(before.build_id, sizeof before.build_id)}};
+  return {{"firmware_version", before.firmware_version}, {"build_id", before.build_id}};
 }
 
 // After GO the new firmware boots; it must answer IDENTIFY with the version just written.
 json confirm_running(const FlashCommandOptions& o, const flash::FirmwareRecord& record) {
-  std::unique_ptr<link::RigLink> rig;
+  std::unique_ptr<rig::RigClient> rig;
   for (int attempt = 0;; ++attempt) {
     try {
       rig = open_rig(o.rig);
@@ -117,9 +116,8 @@ json confirm_running(const FlashCommandOptions& o, const flash::FirmwareRecord& 
       std::this_thread::sleep_for(std::chrono::milliseconds(500));
     }
   }
-  const gp_identify_reply id = rig->identity();
-  const std::string version = link::text_field(id.firmware_version, sizeof id.firmware_version);
-  const std::string build = link::text_field(id.build_id, sizeof id.build_id);
+  const std::string version = rig->info().firmware_version;
+  const std::string build = rig->info().build_id;
   // IDENTIFY carries 16 characters of the build id; the record keeps up to 47.
   if (version != record.firmware_version || record.build_id.compare(0, build.size(), build) != 0) {
     throw Error(ErrorKind::incompatible, "flashing succeeded but the rig now reports firmware " + version + " (" +

@@ -9,7 +9,7 @@
 #include "cli/commands.h"
 #include "cli/rig_options.h"
 #include "cli/style.h"
-#include "link/rig_link.h"
+#include "rig/rig_client.h"
 #include "transport/transport.h"
 
 namespace goniocal::cli {
@@ -49,59 +49,11 @@ void print_ports(bool as_json) {
   }
 }
 
-json identity_json(const gp_identify_reply& id) {
-  char mcu[2 * GP_MCU_ID_SIZE + 1] = {};
-  for (unsigned i = 0; i < GP_MCU_ID_SIZE; ++i) std::snprintf(mcu + 2 * i, 3, "%02x", id.mcu_id[i]);
-  char hash[11];
-  std::snprintf(hash, sizeof hash, "0x%08X", id.message_table_hash);
-  json axes = json::array();
-  for (unsigned a = 0; a < id.axis_count && a < GP_AXIS_COUNT; ++a) {
-    axes.push_back({{"axis", a},
-                    {"counts_per_rev", id.counts_per_rev[a]},
-                    {"soft_limit_min_counts", id.soft_limit_min[a]},
-                    {"soft_limit_max_counts", id.soft_limit_max[a]},
-                    {"soft_limit_min_deg", link::counts_to_degrees(id.soft_limit_min[a], id.counts_per_rev[a])},
-                    {"soft_limit_max_deg", link::counts_to_degrees(id.soft_limit_max[a], id.counts_per_rev[a])}});
-  }
-  return {{"protocol_version", std::to_string(id.protocol_major) + "." + std::to_string(id.protocol_minor)},
-          {"firmware_version", link::text_field(id.firmware_version, sizeof id.firmware_version)},
-          {"build_id", link::text_field(id.build_id, sizeof id.build_id)},
-          {"board", link::text_field(id.board_name, sizeof id.board_name)},
-          {"mcu_id", mcu},
-          {"capabilities", id.capabilities},
-          {"message_table_hash", hash},
-          {"message_table_matches", id.message_table_hash == gp_message_table_hash()},
-          {"tick_hz", id.tick_hz},
-          {"axes", axes}};
-}
-
-json status_json(const gp_status_reply& s, const gp_identify_reply& id) {
-  json axes = json::array();
-  for (unsigned a = 0; a < GP_AXIS_COUNT; ++a) {
-    axes.push_back({{"axis", a},
-                    {"commanded_counts", s.commanded[a]},
-                    {"encoder_counts", s.encoder[a]},
-                    {"encoder_deg", link::counts_to_degrees(s.encoder[a], id.counts_per_rev[a])},
-                    {"homed", (s.axis_flags[a] & GP_AXIS_HOMED) != 0},
-                    {"moving", (s.axis_flags[a] & GP_AXIS_MOVING) != 0},
-                    {"settled", (s.axis_flags[a] & GP_AXIS_SETTLED) != 0}});
-  }
-  return {{"state", gp_state_name(s.state)},
-          {"fault", gp_fault_name(s.fault_cause)},
-          {"uptime_s", id.tick_hz ? static_cast<double>(s.uptime_ticks) / id.tick_hz : 0.0},
-          {"trigger_count", s.trigger_count},
-          {"axes", axes},
-          {"mcu_link", {{"crc_errors", s.crc_errors}, {"framing_errors", s.framing_errors},
-                        {"retransmits", s.retransmits}, {"duplicates", s.duplicates},
-                        {"out_of_order", s.out_of_order}}}};
-}
-
 void print_info(const RigPortOptions& options, bool as_json) {
   auto rig = open_rig(options);
-  gp_identify_reply id = rig->identity();
-  gp_status_reply status = rig->get_status();
-  link::LinkHealth health = rig->health();
-  json out = {{"port", options.port}, {"identity", identity_json(id)}, {"status", status_json(status, id)}};
+  const rig::RigStatus status = rig->status();
+  const link::LinkHealth health = rig->health();
+  json out = {{"port", options.port}, {"identity", rig_identity_json(rig->info())}, {"status", rig_status_json(status)}};
   out["host_link"] = {{"crc_errors", health.host.crc_errors}, {"framing_errors", health.host.framing_errors},
                       {"retransmits", health.host.retransmits}, {"duplicates", health.host.duplicates},
                       {"out_of_order", health.host.out_of_order}};
@@ -118,17 +70,18 @@ void print_info(const RigPortOptions& options, bool as_json) {
   std::printf("protocol          %s, message table %s%s\n", i["protocol_version"].get<std::string>().c_str(),
               i["message_table_hash"].get<std::string>().c_str(),
               i["message_table_matches"].get<bool>() ? "" : " (differs from this host's)");
-  for (const json& a : i["axes"]) {
-    std::printf("axis %d            %u counts/rev, soft limits %.4f .. %.4f deg\n", a["axis"].get<int>(),
-                a["counts_per_rev"].get<unsigned>(), a["soft_limit_min_deg"].get<double>(),
-                a["soft_limit_max_deg"].get<double>());
+  for (size_t a = 0; a < rig->info().axes.size(); ++a) {
+    const rig::AxisIdentity& axis = rig->info().axes[a];
+    std::printf("axis %zu            %u counts/rev, soft limits %.4f .. %.4f deg\n", a, axis.counts_per_rev,
+                axis.soft_limit_min_deg, axis.soft_limit_max_deg);
   }
   const json& s = out["status"];
-  std::printf("state             %s, fault: %s, %u triggers, up %.1f s\n", s["state"].get<std::string>().c_str(),
-              s["fault"].get<std::string>().c_str(), s["trigger_count"].get<unsigned>(), s["uptime_s"].get<double>());
-  for (const json& a : s["axes"]) {
-    std::printf("axis %d position   %d counts (%.4f deg)%s\n", a["axis"].get<int>(), a["encoder_counts"].get<int>(),
-                a["encoder_deg"].get<double>(), a["homed"].get<bool>() ? "" : ", not homed");
+  std::printf("state             %s, fault: %s, %u triggers, up %.1f s\n", status.state.c_str(), status.fault.c_str(),
+              status.trigger_count, status.uptime_s);
+  for (size_t a = 0; a < status.axes.size(); ++a) {
+    const rig::AxisStatus& axis = status.axes[a];
+    std::printf("axis %zu position   %d counts (%.4f deg)%s\n", a, axis.encoder_counts, axis.encoder_deg,
+                axis.homed ? "" : ", not homed");
   }
   auto link_line = [](const char* who, const json& c) {
     const std::string label = std::string("link (") + who + ")";
@@ -152,14 +105,65 @@ void add_rig_port_options(CLI::App& command, RigPortOptions& options) {
       ->check(CLI::Range(10, 600000));
 }
 
-std::unique_ptr<link::RigLink> open_rig(const RigPortOptions& options) {
+std::unique_ptr<rig::RigClient> open_rig(const RigPortOptions& options) {
   link::LinkOptions link_options;
   link_options.serial.baud = options.baud;
   link_options.serial.parity = transport::parse_parity(options.parity);
   link_options.serial.flow = transport::parse_flow_control(options.flow);
   link_options.request_timeout = std::chrono::milliseconds(options.timeout_ms);
   link_options.connect_timeout = std::chrono::milliseconds(std::max(1500, options.timeout_ms));
-  return link::RigLink::open(options.port, link_options);
+  return rig::RigClient::open(options.port, link_options);
+}
+
+json rig_identity_json(const rig::RigIdentity& id) {
+  json axes = json::array();
+  for (size_t a = 0; a < id.axes.size(); ++a) {
+    const rig::AxisIdentity& axis = id.axes[a];
+    axes.push_back({{"axis", rig::axis_name(static_cast<uint8_t>(a))},
+                    {"counts_per_rev", axis.counts_per_rev},
+                    {"soft_limit_min_counts", axis.soft_limit_min_counts},
+                    {"soft_limit_max_counts", axis.soft_limit_max_counts},
+                    {"soft_limit_min_deg", axis.soft_limit_min_deg},
+                    {"soft_limit_max_deg", axis.soft_limit_max_deg}});
+  }
+  char hash[11];
+  std::snprintf(hash, sizeof hash, "0x%08X", id.message_table_hash);
+  return {{"protocol_version", id.protocol_version},
+          {"firmware_version", id.firmware_version},
+          {"build_id", id.build_id},
+          {"board", id.board},
+          {"mcu_id", id.mcu_id},
+          {"capabilities", id.capabilities},
+          {"message_table_hash", hash},
+          {"message_table_matches", id.message_table_matches},
+          {"tick_hz", id.tick_hz},
+          {"axes", axes}};
+}
+
+json rig_status_json(const rig::RigStatus& s) {
+  json axes = json::array();
+  for (size_t a = 0; a < s.axes.size(); ++a) {
+    const rig::AxisStatus& x = s.axes[a];
+    axes.push_back({{"axis", rig::axis_name(static_cast<uint8_t>(a))},
+                    {"encoder_counts", x.encoder_counts},
+                    {"encoder_deg", x.encoder_deg},
+                    {"commanded_counts", x.commanded_counts},
+                    {"homed", x.homed},
+                    {"moving", x.moving},
+                    {"settled", x.settled}});
+  }
+  return {{"state", s.state},
+          {"fault", s.fault},
+          {"fault_axis", rig::axis_name(s.fault_axis)},
+          {"axes", axes},
+          {"uptime_s", s.uptime_s},
+          {"trigger_count", s.trigger_count},
+          {"mcu_link",
+           {{"crc_errors", s.mcu_link.crc_errors},
+            {"framing_errors", s.mcu_link.framing_errors},
+            {"retransmits", s.mcu_link.retransmits},
+            {"duplicates", s.mcu_link.duplicates},
+            {"out_of_order", s.mcu_link.out_of_order}}}};
 }
 
 void add_rig_commands(CLI::App& app, int& exit_code) {
@@ -178,7 +182,8 @@ void add_rig_commands(CLI::App& app, int& exit_code) {
   auto info_options = std::make_shared<RigPortOptions>();
   auto info_json = std::make_shared<bool>(false);
   add_rig_port_options(*info, *info_options);
-  info->add_flag("--json", *info_json, "Print JSON {port, identity, status, host_link}");
+  info->add_flag("--json", *info_json,
+                 "Print JSON {port, identity, status, host_link}; status as `rig status --json` prints it");
   examples(info, {"goniocal rig info --port /dev/ttyUSB0", "goniocal rig info --port tcp://127.0.0.1:5555 --json"});
   info->callback([&exit_code, info_options, info_json] {
     print_info(*info_options, *info_json);

@@ -14,17 +14,12 @@
 #include "cli/rig_options.h"
 #include "cli/style.h"
 #include "emulator.h"
-#include "link/rig_link.h"
 #include "rig/rig_client.h"
 
 namespace goniocal::cli {
 namespace {
 
 using nlohmann::json;
-
-std::unique_ptr<rig::RigClient> open_client(const RigPortOptions& options) {
-  return std::make_unique<rig::RigClient>(open_rig(options));
-}
 
 std::optional<uint8_t> parse_axis(const std::string& text) {
   if (text.empty()) return std::nullopt;
@@ -68,21 +63,6 @@ json event_json(const rig::RigEvent& e) {
   return j;
 }
 
-json status_json(const rig::RigStatus& s) {
-  json axes = json::object();
-  for (uint8_t a = 0; a < 2; ++a) {
-    const rig::AxisStatus& x = s.axes[a];
-    axes[rig::axis_name(a)] = {{"encoder_counts", x.encoder_counts}, {"encoder_deg", x.encoder_deg},
-                               {"commanded_counts", x.commanded_counts}, {"homed", x.homed},
-                               {"moving", x.moving}, {"settled", x.settled}};
-  }
-  return {{"state", s.state}, {"fault", s.fault}, {"fault_axis", rig::axis_name(s.fault_axis)},
-          {"axes", axes}, {"uptime_s", s.uptime_s}, {"trigger_count", s.trigger_count},
-          {"mcu_link", {{"crc_errors", s.raw.crc_errors}, {"framing_errors", s.raw.framing_errors},
-                        {"retransmits", s.raw.retransmits}, {"duplicates", s.raw.duplicates},
-                        {"out_of_order", s.raw.out_of_order}}}};
-}
-
 void print(const json& j, bool as_json, const std::string& text) {
   if (as_json) {
     std::printf("%s\n", j.dump(2).c_str());
@@ -113,10 +93,10 @@ std::shared_ptr<Common> add_common(CLI::App& sub, const std::string& json_help) 
 
 void add_status(CLI::App& rig, int& exit_code) {
   auto* sub = rig.add_subcommand("status", "State, positions, homed flags, fault, counters, uptime");
-  auto c = add_common(*sub, "Print JSON {state, fault, fault_axis, axes{psi,phi}, uptime_s, trigger_count, mcu_link}");
+  auto c = add_common(*sub, "Print JSON {state, fault, fault_axis, axes: [{axis, ...}], uptime_s, trigger_count, mcu_link}");
   examples(sub, {"goniocal rig status --port /dev/ttyUSB0", "goniocal rig status -p /dev/pts/5 --json"});
   sub->callback([&exit_code, c] {
-    rig::RigStatus s = open_client(c->port)->status();
+    rig::RigStatus s = open_rig(c->port)->status();
     std::string text = "state " + s.state + ", fault: " + s.fault;
     for (uint8_t a = 0; a < 2; ++a) {
       char line[160];
@@ -126,8 +106,8 @@ void add_status(CLI::App& rig, int& exit_code) {
       text += line;
     }
     text += "\nuptime " + std::to_string(s.uptime_s) + " s, " + std::to_string(s.trigger_count) + " triggers";
-    print(status_json(s), c->json, text);
-    exit_code = s.raw.state == GP_STATE_FAULT ? static_cast<int>(ErrorKind::rig_fault) : 0;
+    print(rig_status_json(s), c->json, text);
+    exit_code = s.faulted ? static_cast<int>(ErrorKind::rig_fault) : 0;
   });
 }
 
@@ -138,7 +118,7 @@ void add_home(CLI::App& rig, int& exit_code) {
   sub->add_option("--axis", *axis, "psi, phi or both")->capture_default_str();
   examples(sub, {"goniocal rig home --port /dev/ttyUSB0", "goniocal rig home --port /dev/ttyUSB0 --axis psi"});
   sub->callback([&exit_code, c, axis] {
-    auto client = open_client(c->port);
+    auto client = open_rig(c->port);
     const uint8_t mask = parse_axis_mask(*axis);
     client->home(mask);
     rig::RigStatus s = client->status();
@@ -146,7 +126,7 @@ void add_home(CLI::App& rig, int& exit_code) {
     for (uint8_t a = 0; a < 2; ++a) {
       if (mask & (1u << a)) homed.push_back(rig::axis_name(a));
     }
-    print({{"homed", homed}, {"status", status_json(s)}}, c->json, "homed " + *axis);
+    print({{"homed", homed}, {"status", rig_status_json(s)}}, c->json, "homed " + *axis);
     exit_code = 0;
   });
 }
@@ -174,7 +154,7 @@ void add_move(CLI::App& rig, int& exit_code) {
     request.in_counts = args->counts;
     request.relative = args->relative;
     request.trigger_when_settled = args->trigger;
-    auto client = open_client(c->port);
+    auto client = open_rig(c->port);
     rig::MoveResult result = client->move(request, !args->no_wait);
     json j = json::object();
     std::string text = "move accepted";
@@ -198,7 +178,7 @@ void add_trigger(CLI::App& rig, int& exit_code) {
   auto c = add_common(*sub, "Print JSON {trigger_count, latched, settle_time_s, timestamp_ticks, timestamp_s}");
   examples(sub, {"goniocal rig trigger --port /dev/ttyUSB0"});
   sub->callback([&exit_code, c] {
-    rig::Triggered t = open_client(c->port)->trigger();
+    rig::Triggered t = open_rig(c->port)->trigger();
     print(triggered_json(t), c->json,
           "trigger " + std::to_string(t.trigger_count) + " latched " + position_text(t.deg, t.counts));
     exit_code = 0;
@@ -235,7 +215,7 @@ void add_config(CLI::App& rig, int& exit_code) {
     if (set) examples(sub, {"goniocal rig config set max_velocity_cps 20000 --axis psi --port /dev/ttyUSB0"});
     else examples(sub, {"goniocal rig config get max_velocity_cps --axis psi --port /dev/ttyUSB0"});
     sub->callback([&exit_code, c, name, axis, value, set] {
-      auto client = open_client(c->port);
+      auto client = open_rig(c->port);
       const std::optional<uint8_t> a = parse_axis(*axis);
       const int32_t now = set ? client->config_set(*name, *value, a) : client->config_get(*name, a);
       print({{"name", *name}, {"axis", a ? json(rig::axis_name(*a)) : json(nullptr)}, {"value", now}}, c->json,
@@ -250,16 +230,16 @@ void add_clear_fault(CLI::App& rig, int& exit_code) {
   auto c = add_common(*sub, "Print JSON {cleared, status}");
   examples(sub, {"goniocal rig clear-fault --port /dev/ttyUSB0"});
   sub->callback([&exit_code, c] {
-    auto client = open_client(c->port);
+    auto client = open_rig(c->port);
     client->clear_fault();
-    print({{"cleared", true}, {"status", status_json(client->status())}}, c->json, "fault cleared");
+    print({{"cleared", true}, {"status", rig_status_json(client->status())}}, c->json, "fault cleared");
     exit_code = 0;
   });
   auto* stop = rig.add_subcommand("stop", "Decelerate all axes to a stop");
   auto s = add_common(*stop, "Print JSON {stopped}");
   examples(stop, {"goniocal rig stop --port /dev/ttyUSB0"});
   stop->callback([&exit_code, s] {
-    open_client(s->port)->stop();
+    open_rig(s->port)->stop();
     print({{"stopped", true}}, s->json, "stopped");
     exit_code = 0;
   });
@@ -274,7 +254,7 @@ void add_watch(CLI::App& rig, int& exit_code) {
   sub->add_option("--duration-s", *seconds, "Stop after this long (0: never)")->capture_default_str()->check(non_negative());
   examples(sub, {"goniocal rig watch --port /dev/ttyUSB0", "goniocal rig watch --port /dev/ttyUSB0 --json --count 10"});
   sub->callback([&exit_code, c, count, seconds] {
-    auto client = open_client(c->port);
+    auto client = open_rig(c->port);
     const auto start = std::chrono::steady_clock::now();
     int seen = 0;
     exit_code = 0;

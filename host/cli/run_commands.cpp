@@ -51,7 +51,8 @@ void print_against_truth(const calib::CalibrationResult& ours, const calib::Cali
               ours.n_observations, ours.model.c_str());
 }
 
-void run(RunCommandOptions& o) {
+// Returns the exit code: 0, or acquisition::kExitStoppedOnRequest.
+int run(RunCommandOptions& o) {
   namespace fs = std::filesystem;
   acquisition::Plan plan;
   if (o.resume_given) {
@@ -78,7 +79,7 @@ void run(RunCommandOptions& o) {
   if (!o.phi.empty()) plan.phi = range_from(o.phi, "phi");
   if (o.dry_run) {
     std::printf("%s", acquisition::describe_plan(plan).c_str());
-    return;
+    return 0;
   }
   if (o.directory.empty()) throw Error(ErrorKind::usage, "--dir DIR is required for a run");
   if (o.run.port.empty() || o.run.camera.empty()) throw Error(ErrorKind::usage, "--port and --camera are required for a run");
@@ -86,12 +87,17 @@ void run(RunCommandOptions& o) {
   o.run.progress = !o.no_progress;
   std::printf("%s", acquisition::describe_plan(plan).c_str());
   const acquisition::RunSummary summary = acquisition::run_calibration(plan, o.run);
+  if (!summary.stopped_on_request.empty()) {
+    std::fprintf(stderr, "goniocal: %s\n", summary.stopped_on_request.c_str());
+    return acquisition::kExitStoppedOnRequest;
+  }
   std::printf("run: %zu positions, %zu measured now, %zu kept from the journal, %zu retries; max zero drift %.3f px\n",
               summary.positions_planned, summary.positions_measured, summary.positions_kept, summary.attempts_redone,
               summary.max_drift_px);
   std::printf("result: %s\n", summary.result.string().c_str());
   const calib::CalibrationResult ours = calib::read_result_json(summary.result);
   if (!o.truth.empty()) print_against_truth(ours, calib::read_result_json(o.truth));
+  return 0;
 }
 
 }  // namespace
@@ -127,8 +133,7 @@ void add_run_commands(CLI::App& app, int& exit_code) {
                  "goniocal run --resume night1 --port /dev/ttyUSB0 --camera aravis:CAM-SERIAL"});
   cmd->callback([o, resume, &exit_code] {
     o->resume_given = resume->count() > 0;
-    run(*o);
-    exit_code = 0;
+    exit_code = run(*o);
   });
 }
 

@@ -1,4 +1,4 @@
-add_library(goniocal_io STATIC atomic_file.cpp progress.cpp provenance.cpp sha256.cpp verbosity.cpp)
+add_library(goniocal_io STATIC atomic_file.cpp format.cpp progress.cpp provenance.cpp sha256.cpp verbosity.cpp)
 target_include_directories(goniocal_io PUBLIC ${PROJECT_SOURCE_DIR}/host)
 goniocal_warnings(goniocal_io)
 

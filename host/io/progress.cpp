@@ -31,9 +31,15 @@ void Progress::restart(std::string label, size_t total, std::string unit) {
   if (!unit.empty()) unit_ = std::move(unit);
   total_ = total;
   done_ = 0;
+  done_before_ = 0;
   finished_ = false;
   last_decile_ = -1;
   start_ = last_line_ = std::chrono::steady_clock::now();
+}
+
+void Progress::resume_from(size_t done) {
+  done_before_ = done_ = std::min(done, total_);
+  start_ = std::chrono::steady_clock::now();
 }
 
 void Progress::update(size_t done) {
@@ -52,15 +58,20 @@ void Progress::draw(size_t done, bool final) {
   const auto now = std::chrono::steady_clock::now();
   const double elapsed = std::chrono::duration<double>(now - start_).count();
   const double fraction = total_ ? static_cast<double>(done) / static_cast<double>(total_) : 1.0;
-  const double rate = elapsed > 0 ? static_cast<double>(done) / elapsed : 0.0;
-  const double eta = rate > 0 ? static_cast<double>(total_ - done) / rate : NAN;
+  // Over this job's own items, once it ran long enough for a rate to mean something.
+  const size_t own = done > done_before_ ? done - done_before_ : 0;
+  const bool warm = now - start_ >= kProgressWarmUp && own > 0;
+  const double rate = warm ? static_cast<double>(own) / elapsed : NAN;
+  const double eta = warm ? static_cast<double>(total_ - done) / rate : NAN;
+  char rate_text[32] = "-";
+  if (warm) std::snprintf(rate_text, sizeof rate_text, "%.1f", rate);
   if (terminal_) {
     constexpr int width = 30;
     const int filled = static_cast<int>(fraction * width);
     std::string bar(static_cast<size_t>(filled), '#');
     bar.resize(width, '.');
-    std::fprintf(out_, "\r%-8s [%s] %3.0f%% %zu/%zu %s  %.1f %s/s  ETA %s\033[K", label_.c_str(), bar.c_str(),
-                 fraction * 100, done, total_, unit_.c_str(), rate, unit_.c_str(),
+    std::fprintf(out_, "\r%-8s [%s] %3.0f%% %zu/%zu %s  %s %s/s  ETA %s\033[K", label_.c_str(), bar.c_str(),
+                 fraction * 100, done, total_, unit_.c_str(), rate_text, unit_.c_str(),
                  final ? "0s" : format_duration(eta).c_str());
     if (final) std::fputc('\n', out_);
     std::fflush(out_);
@@ -68,8 +79,8 @@ void Progress::draw(size_t done, bool final) {
   }
   const int decile = static_cast<int>(fraction * 10);
   if (final || decile != last_decile_ || now - last_line_ > std::chrono::seconds(30)) {
-    std::fprintf(out_, "%s: %zu/%zu %s (%.0f%%), %.1f %s/s, %s %s\n", label_.c_str(), done, total_, unit_.c_str(),
-                 fraction * 100, rate, unit_.c_str(), final ? "took" : "ETA",
+    std::fprintf(out_, "%s: %zu/%zu %s (%.0f%%), %s %s/s, %s %s\n", label_.c_str(), done, total_, unit_.c_str(),
+                 fraction * 100, rate_text, unit_.c_str(), final ? "took" : "ETA",
                  format_duration(final ? elapsed : eta).c_str());
     std::fflush(out_);
     last_decile_ = decile;

@@ -177,10 +177,7 @@ struct RigLink::State {
       default: break;
     }
     if (!ok) return;  // unknown or short event: a newer firmware; ignore it
-    events.push_back(event);
-    if (events.size() > max_queued_events) events.pop_front();
-    to_dispatch.push_back(event);
-    changed.notify_all();
+    to_dispatch.push_back(event);  // to the subscribers, then to the queue (the reader loop)
   }
 
   void on_identify(const gp_response_header& header, const uint8_t* body, size_t len) {
@@ -311,10 +308,20 @@ struct RigLink::State {
         dispatch.swap(to_dispatch);
       }
       if (!dispatch.empty()) {
-        std::lock_guard lock(subscribers_mutex);
-        for (const Event& e : dispatch) {
-          for (auto& [id, handler] : subscribers) handler(e);
+        // Subscribers first: whoever waits on the queue for an event finds that every
+        // subscriber has already seen it (the run loop's frame accounting relies on it).
+        {
+          std::lock_guard lock(subscribers_mutex);
+          for (const Event& e : dispatch) {
+            for (auto& [id, handler] : subscribers) handler(e);
+          }
         }
+        std::lock_guard lock(mutex);
+        for (Event& e : dispatch) {
+          events.push_back(std::move(e));
+          if (events.size() > max_queued_events) events.pop_front();
+        }
+        changed.notify_all();
       }
     }
   }

@@ -1,6 +1,8 @@
 // The host's end of the wire protocol (protocol/SPEC.md): a reader thread drives the C link
 // endpoint over a Transport; requests wait for their responses with a timeout; events go to
 // subscribers and to a queue; a vanished or silent port is reopened and the session restarted.
+// It carries frames and their protocol structs only: units (degrees, seconds), waiting for
+// motion and fault handling are rig::RigClient's (host/rig/rig_client.h).
 //
 //   auto rig = link::RigLink::open("/dev/ttyUSB0");     // connects, IDENTIFYs, checks version
 //   rig->move({.axis_mask = 3, .target = {1000, 2000}}); // returns when the MCU accepted it
@@ -102,7 +104,8 @@ class RigLink {
   void enter_bootloader();
 
   // Events: handlers run on the reader thread (keep them short, do not call back into the
-  // link). Every event is also queued for wait_event (the oldest dropped beyond 4096).
+  // link). Every event is then queued for wait_event (the oldest dropped beyond 4096): an event
+  // wait_event returns has been seen by every handler subscribed when it arrived.
   int subscribe(std::function<void(const Event&)> handler);
   void unsubscribe(int id);
   // Removes and returns the oldest queued event matching `match`, waiting up to `timeout`.
@@ -119,10 +122,6 @@ class RigLink {
   void remember_identity(const gp_identify_reply& id);
   std::unique_ptr<State> state_;
 };
-
-// Converts encoder counts to degrees with the rig's counts per revolution.
-double counts_to_degrees(int32_t counts, uint32_t counts_per_rev);
-int32_t degrees_to_counts(double degrees, uint32_t counts_per_rev);
 
 // "0.1.0" from a NUL-padded text field.
 std::string text_field(const char* field, size_t size);

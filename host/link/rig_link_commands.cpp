@@ -1,6 +1,4 @@
-// RigLink's typed commands (one per command in protocol/SPEC.md 6.5) and the unit helpers.
-#include <cmath>
-
+// RigLink's typed commands (one per command in protocol/SPEC.md 6.5).
 #include "link/rig_link.h"
 
 namespace goniocal::link {
@@ -67,14 +65,6 @@ uint32_t RigLink::heartbeat(uint32_t token) {
 void RigLink::enter_bootloader() {
   gp_enter_bootloader_request r{GP_BOOTLOADER_MAGIC};
   typed<Empty>(*this, GP_MSG_ENTER_BOOTLOADER, &gp_enter_bootloader_request_layout, &r, nullptr);
-}
-
-double counts_to_degrees(int32_t counts, uint32_t counts_per_rev) {
-  return counts_per_rev == 0 ? 0.0 : static_cast<double>(counts) * 360.0 / static_cast<double>(counts_per_rev);
-}
-
-int32_t degrees_to_counts(double degrees, uint32_t counts_per_rev) {
-  return static_cast<int32_t>(std::llround(degrees * static_cast<double>(counts_per_rev) / 360.0));
 }
 
 std::string text_field(const char* field, size_t size) {

@@ -1,14 +1,20 @@
-// The rig as the host's programs use it: home, move (degrees or counts, absolute or relative,
-// waiting for the SETTLED event), trigger (waiting for TRIGGERED), configuration by name,
-// clear-fault, status and events, over link::RigLink (protocol/SPEC.md).
+// The rig as the host's programs use it, and the only rig API above the link: identity, status,
+// home, move (degrees or counts, absolute or relative, waiting for the SETTLED event), move and
+// trigger (the run loop's step), trigger, configuration by name, clear-fault, stop, heartbeats
+// and decoded events, over link::RigLink (protocol/SPEC.md), which only carries frames.
 //
 //   auto rig = rig::RigClient::open("/dev/pts/3");
 //   rig->home(rig::kBothAxes);
-//   rig::Settled s = rig->move({.target = {10.0, -5.0}});          // degrees, absolute
-//   rig::Triggered t = rig->trigger();
+//   rig::MoveResult m = rig->move({.target = {10.0, -5.0}});       // degrees, absolute
+//   rig::Triggered t = rig->move_and_trigger(1.0, 2.0);           // the latched angles
 //
-// Degrees <-> counts use the counts per revolution of IDENTIFY; 0 deg is each axis' index.
-// A FAULT event while waiting throws RigFault (ErrorKind::rig_fault, exit code 7).
+// This is the one place where encoder counts become degrees (the counts per revolution of
+// IDENTIFY; 0 deg is each axis' index) and MCU ticks become seconds (IDENTIFY's tick_hz).
+// Errors: a FAULT event while waiting throws RigFault (ErrorKind::rig_fault, exit code 7) naming
+// the latched cause; a settle timeout throws SettleTimeout (a RigFault the client already
+// cleared: worth another try); a command refused because a fault is latched throws FaultActive
+// (a link::CommandRefused whose message names the fault); no event in time throws RigTimeout
+// (ErrorKind::communication).
 #pragma once
 
 #include <array>
@@ -39,13 +45,39 @@ struct AxisStatus {
   bool homed = false, moving = false, settled = false;
 };
 
+// IDENTIFY, decoded.
+struct AxisIdentity {
+  uint32_t counts_per_rev = 0;
+  int32_t soft_limit_min_counts = 0, soft_limit_max_counts = 0;
+  double soft_limit_min_deg = 0, soft_limit_max_deg = 0;
+};
+
+struct RigIdentity {
+  std::string protocol_version;  // "1.0"
+  std::string firmware_version, build_id, board;
+  std::string mcu_id;            // hex
+  uint32_t capabilities = 0;
+  uint32_t message_table_hash = 0;
+  bool message_table_matches = false;  // the rig's message table is this host's
+  uint32_t tick_hz = 0;
+  std::vector<AxisIdentity> axes;
+};
+
+// The MCU's own link counters (GET_STATUS).
+struct McuLinkCounters {
+  uint32_t crc_errors = 0, framing_errors = 0, retransmits = 0, duplicates = 0, out_of_order = 0;
+};
+
 struct RigStatus {
   std::string state;  // gp_state_name: unhomed, homing, ready, moving, settling, fault
+  bool faulted = false;  // state is fault
   std::string fault;  // fault_name
+  uint8_t fault_cause = 0;  // GP_FAULT_*
   uint8_t fault_axis = GP_NO_AXIS;
   std::array<AxisStatus, 2> axes{};
   double uptime_s = 0;
   uint32_t trigger_count = 0;
+  McuLinkCounters mcu_link;
   gp_status_reply raw{};
 };
 
@@ -59,8 +91,8 @@ struct Triggered {
   uint32_t trigger_count = 0;
   std::array<int32_t, 2> counts{};  // latched at the trigger edge
   std::array<double, 2> deg{};
-  double settle_time_s = 0;
-  uint64_t timestamp_ticks = 0;
+  double settle_time_s = 0;         // how long the table took to settle (0 for a bare TRIGGER)
+  uint64_t timestamp_ticks = 0;     // MCU clock at the trigger edge (the journal keeps it raw)
   double timestamp_s = 0;
 };
 
@@ -76,10 +108,39 @@ struct FaultReport {
 class RigFault : public Error {
  public:
   explicit RigFault(const FaultReport& report);
+  RigFault(const FaultReport& report, const std::string& message);
   const FaultReport& report() const { return report_; }
 
  private:
   FaultReport report_;
+};
+
+// The table did not settle within settle_timeout_ms: the firmware latched SETTLE_TIMEOUT.
+// Unlike other faults this needs no person: move_and_trigger clears it (cleared()) so the move
+// can be tried again.
+class SettleTimeout : public RigFault {
+ public:
+  SettleTimeout(const FaultReport& report, bool cleared);
+  bool cleared() const { return cleared_; }
+
+ private:
+  bool cleared_;
+};
+
+// A command the rig refused because a fault is latched; what() names the fault and its axis.
+class FaultActive : public link::CommandRefused {
+ public:
+  FaultActive(const link::CommandRefused& refused, const FaultReport& latched);
+  const FaultReport& latched() const { return latched_; }
+
+ private:
+  FaultReport latched_;
+};
+
+// No event within the wait's timeout (the rig is silent or the link is gone).
+class RigTimeout : public Error {
+ public:
+  explicit RigTimeout(const std::string& message) : Error(ErrorKind::communication, message) {}
 };
 
 struct MoveRequest {
@@ -105,8 +166,11 @@ struct RigEvent {
 };
 
 struct ClientOptions {
-  std::chrono::milliseconds motion_timeout{180000};  // home / move / trigger, real time
-  std::chrono::milliseconds heartbeat_interval{200}; // sent while waiting for motion
+  std::chrono::milliseconds motion_timeout{180000};  // move / trigger, real time
+  std::chrono::milliseconds home_timeout{600000};    // home: a real table may search a whole turn
+  // HEARTBEAT sent this often while waiting for motion (0: none; the link's own
+  // LinkOptions::heartbeat_interval feeds the watchdog without waiting for replies).
+  std::chrono::milliseconds heartbeat_interval{200};
 };
 
 class RigClient {
@@ -115,21 +179,36 @@ class RigClient {
   static std::unique_ptr<RigClient> open(const std::string& port, const link::LinkOptions& link = {},
                                          ClientOptions options = {});
 
-  const gp_identify_reply& identity() const { return identity_; }
+  const gp_identify_reply& identity() const { return identity_; }  // as IDENTIFY sent it
+  const RigIdentity& info() const { return info_; }                 // decoded
+  const std::string& port() const;
   link::RigLink& link() { return *link_; }
+  link::LinkHealth health() const;
 
-  double counts_to_deg(uint8_t axis, int64_t counts) const;
+  // The conversions (a mean of several latched counts keeps its fraction). NaN for an axis
+  // whose counts per revolution the rig reports as 0.
+  double counts_to_deg(uint8_t axis, double counts) const;
+  // Throws Error(bad_input) for an angle beyond the counts' range.
   int32_t deg_to_counts(uint8_t axis, double deg) const;
+  double ticks_to_s(uint64_t ticks) const;
 
   RigStatus status();
   // Homes the axes in the mask and waits for each HOMED event.
   void home(uint8_t axis_mask = kBothAxes);
   // Starts a move; with wait (the default) returns once it settled (and triggered).
   MoveResult move(const MoveRequest& request, bool wait = true);
-  // Fires the trigger now and waits for TRIGGERED.
-  Triggered trigger();
+  // Moves both axes to (psi, phi) degrees, absolute, fires the trigger once the encoders say
+  // the table settled, and returns the angles latched at that trigger (a TRIGGERED newer than
+  // any this client returned before: a late one of an abandoned attempt is skipped). A settle
+  // timeout is cleared and thrown as SettleTimeout: retryable.
+  Triggered move_and_trigger(double psi_deg, double phi_deg);
+  // Fires the trigger now and waits for TRIGGERED (timeout 0: ClientOptions::motion_timeout).
+  Triggered trigger(std::chrono::milliseconds timeout = std::chrono::milliseconds(0));
   void stop();
   void clear_fault();
+  uint32_t heartbeat(uint32_t token);
+  // Asks the firmware to jump to the ROM bootloader (goniocal flash); the link is closed after.
+  void enter_bootloader();
 
   // Configuration by name: a protocol parameter (e.g. "settle_window_counts",
   // "max_velocity_cps") or a firmware field (e.g. "MAX_SPEED", "TRIGGER_DELAY"; case does not
@@ -142,7 +221,8 @@ class RigClient {
   };
   static std::vector<ConfigName> config_names();
 
-  // Every event from now on, decoded; handlers run on the link's reader thread.
+  // Every event from now on, decoded; handlers run on the link's reader thread, before the
+  // event reaches the waits (a handler has seen a TRIGGERED before move_and_trigger returns it).
   int subscribe(std::function<void(const RigEvent&)> handler);
   void unsubscribe(int id);
   // Waits for the next event of any kind (removing it from the queue).
@@ -151,13 +231,22 @@ class RigClient {
   RigEvent decode(const link::Event& event) const;
 
  private:
-  // Waits for an event matching `type` while sending heartbeats; throws RigFault on FAULT.
-  link::Event wait_for(uint8_t type, const std::function<bool(const link::Event&)>& also = nullptr);
+  // Waits for an event matching `type` while sending heartbeats; throws RigFault on FAULT
+  // (SettleTimeout, after clearing it, for a settle timeout) and RigTimeout after `timeout`.
+  link::Event wait_for(uint8_t type, std::chrono::milliseconds timeout,
+                       const std::function<bool(const link::Event&)>& also = nullptr);
+  Triggered wait_triggered(std::chrono::milliseconds timeout);
+  // Runs one command; a refusal because a fault is latched becomes FaultActive.
+  template <typename Command>
+  auto guarded(Command&& command) -> decltype(command());
+  FaultReport latched_fault();
   uint16_t param_id(const std::string& name, std::optional<uint8_t> axis) const;
 
   std::unique_ptr<link::RigLink> link_;
   ClientOptions options_;
   gp_identify_reply identity_{};
+  RigIdentity info_;
+  uint32_t last_trigger_count_ = 0;  // the newest TRIGGERED this client returned or saw in status
 };
 
 }  // namespace goniocal::rig

@@ -15,6 +15,7 @@ SpotAverage average_spots(std::span<const SpotResult> exposures) {
       continue;
     }
     ++a.used;
+    a.flags |= r.flags;
     su += r.u;
     sv += r.v;
     a.peak += r.peak;

@@ -1,2 +1,3 @@
 goniocal_add_gtest(acquisition_plan_test acquisition SOURCES plan_test.cpp LIBS goniocal_acquisition)
 goniocal_add_gtest(resume_journal_test resume SOURCES journal_test.cpp LIBS goniocal_acquisition goniocal_test_support)
+goniocal_add_gtest(acquisition_progress_test acquisition SOURCES progress_test.cpp LIBS goniocal_io)

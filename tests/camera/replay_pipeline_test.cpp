@@ -180,4 +180,26 @@ TEST(SpotAverage, MeanScatterAndRejectedExposures) {
   EXPECT_TRUE(std::isnan(none.u));
 }
 
+// What the run loop journals for a position of several exposures: peak, SNR and size are means
+// like the centre (not the first exposure's), and a used exposure's flag is kept.
+TEST(SpotAverage, PeakSnrAndSizeAreMeansAndUsedFlagsAreKept) {
+  std::vector<vision::SpotResult> exposures(3);
+  const double peaks[] = {100, 130, 160}, snrs[] = {40, 50, 60}, sizes[] = {3.0, 3.5, 4.0};
+  for (int i = 0; i < 3; ++i) {
+    exposures[i].u = 10.0;
+    exposures[i].v = 5.0;
+    exposures[i].peak = peaks[i];
+    exposures[i].snr = snrs[i];
+    exposures[i].size = sizes[i];
+    exposures[i].flags = vision::spot_ok;
+  }
+  exposures[2].flags = vision::spot_fit_failed;  // usable: the centroid stands
+  const vision::SpotAverage a = vision::average_spots(exposures);
+  EXPECT_EQ(a.used, 3);
+  EXPECT_DOUBLE_EQ(a.peak, 130.0);
+  EXPECT_DOUBLE_EQ(a.snr, 50.0);
+  EXPECT_DOUBLE_EQ(a.size, 3.5);
+  EXPECT_EQ(a.flags, std::uint32_t(vision::spot_fit_failed));
+}
+
 }  // namespace

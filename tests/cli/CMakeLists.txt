@@ -8,7 +8,7 @@ target_compile_options(goniocal_serialport_shim PRIVATE -fno-sanitize=all)
 target_link_options(goniocal_serialport_shim PRIVATE -fno-sanitize=all)
 
 foreach(case ports info info_via_symlink_lossy info_tcp usage unknown_port port_in_use garbage silent incompatible
-             serial_port_lossy serial_port_parity_on_pty)
+             serial_port_lossy serial_port_parity_on_pty run_devices_first)
   goniocal_add_script_test(rig_${case} cli
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/rig_cli_test.sh $<TARGET_FILE:goniocal> $<TARGET_FILE:goniocal_loopback_peer>
             $<TARGET_FILE:goniocal_serialport_shim> ${case}

@@ -91,6 +91,15 @@ case "$case_name" in
     sleep 0.2
     expect 4 'in use by another program' "$goniocal" rig info --port "$pty"
     ;;
+  run_devices_first)  # goniocal run checks the rig and the camera before it creates anything
+    expect 4 'does not exist' "$goniocal" run --dir "$work/run" --port /dev/goniocal-no-such-port \
+      --camera replay:/tmp --psi -1 1 1 --phi -1 1 1 --no-progress
+    [[ ! -e "$work/run" ]] || fail "a wrong --port left a run directory behind"
+    start_peer
+    expect 4 'replay camera' "$goniocal" run --dir "$work/run" --port "$pty" \
+      --camera "replay:$work/no-such-frames" --psi -1 1 1 --phi -1 1 1 --no-progress
+    [[ ! -e "$work/run" ]] || fail "a wrong --camera left a run directory behind"
+    ;;
   garbage)
     start_peer --garbage
     expect 5 'answers garbage' "$goniocal" rig info --port "$pty"

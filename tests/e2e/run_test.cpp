@@ -11,7 +11,7 @@
 
 #include "acquisition/journal.h"
 #include "acquisition/plan.h"
-#include "acquisition/run.h"
+#include "acquisition/solve_run.h"
 #include "calib/result.h"
 #include "calib/rotary_solver.h"
 #include "calib/simulate.h"
@@ -259,15 +259,14 @@ TEST(RunEndToEnd, ARigFaultStopsTheRunWithInstructionsAndKeepsTheJournal) {
 
 // Wall-clock time: the E-stop comes during the run, or on a slow machine (a sanitizer build)
 // before the run has started; either way the run stops for a person, where without the
-// injection it would complete. Landing between a move and its trigger, the stop says only
-// "refused TRIGGER: fault active" (the fault is not named there yet), so the message is checked
-// for "fault", not for the E-stop's name.
+// injection it would complete, and names the fault wherever it lands (during a move, between a
+// move and its trigger: a refused TRIGGER, or before the first move).
 TEST(RunEndToEnd, AWallClockInjectionOfTheRigEmulatorFiresToo) {
   TempDir dir;
   testing::EmulatedRigProcess rig(dir, {"--inject-after", "1.5", "estop on"});
   auto r = run_command(with(rig.run_args((dir / "run").string()), kGrid), 600s);
   EXPECT_EQ(r.exit_code, 7) << r.out << r.err;
-  EXPECT_NE(r.err.find("fault"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("emergency stop"), std::string::npos) << r.err;
 }
 
 }  // namespace

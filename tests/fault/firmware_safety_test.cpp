@@ -84,6 +84,8 @@ void expect_latched(rig::RigClient& rig, const std::string& fault) {
     ADD_FAILURE() << "a move was accepted while '" << fault << "' was latched";
   } catch (const link::CommandRefused& e) {
     EXPECT_EQ(e.status(), GP_STATUS_FAULT_ACTIVE) << e.what();
+    // The refusal says which fault is latched, not only "fault active".
+    EXPECT_NE(std::string(e.what()).find("(" + fault + ", axis "), std::string::npos) << e.what();
   }
   rig.clear_fault();
   EXPECT_NE(rig.status().state, "fault");

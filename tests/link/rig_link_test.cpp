@@ -213,10 +213,25 @@ TEST(RigLink, MissingPortIsADeviceError) {
   EXPECT_NE(message.find("does not exist"), std::string::npos) << message;
 }
 
-TEST(Units, CountsAndDegrees) {
-  EXPECT_DOUBLE_EQ(counts_to_degrees(1 << 18, 1u << 20), 90.0);
-  EXPECT_EQ(degrees_to_counts(-90.0, 1u << 20), -(1 << 18));
-  EXPECT_EQ(degrees_to_counts(counts_to_degrees(12345, 1u << 20), 1u << 20), 12345);
+// An event reaches wait_event only once every subscriber has seen it: a waiter that takes a
+// TRIGGERED from the queue can rely on the frame accounting's subscriber having counted it. The
+// subscriber is slow on purpose, so that a queue filled before the subscribers ran is caught.
+TEST(RigLink, SubscribersSeeAnEventBeforeTheQueueHandsItOut) {
+  PeerProcess peer({});
+  auto rig = RigLink::open(peer.pty(), fast_options());
+  std::atomic<uint32_t> seen{0};
+  rig->subscribe([&](const Event& e) {
+    if (e.type != GP_MSG_EVENT_TRIGGERED) return;
+    std::this_thread::sleep_for(50ms);
+    seen = std::get<gp_triggered_event>(e.data).trigger_count;
+  });
+  for (uint32_t n = 1; n <= 3; ++n) {
+    rig->trigger();
+    auto event = rig->wait_event(is_type(GP_MSG_EVENT_TRIGGERED), 5000ms);
+    ASSERT_TRUE(event);
+    EXPECT_EQ(std::get<gp_triggered_event>(event->data).trigger_count, n);
+    EXPECT_EQ(seen.load(), n) << "the queue handed out trigger " << n << " before the subscriber saw it";
+  }
 }
 
 }  // namespace

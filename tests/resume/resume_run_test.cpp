@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <random>
 #include <thread>
 
@@ -88,6 +89,72 @@ TEST(ResumeAfterKill, EveryPositionExactlyOnceAndTheSameCalibration) {
     // the wrong angles would move them by many sigma, and check_run below sees it directly.
     EXPECT_LT(std::abs(a.intrinsics[k] - b.intrinsics[k]), 0.5 * a.std[k]) << model::kIntrinsicNames[k];
   }
+}
+
+// Ctrl-C (SIGINT) and SIGTERM stop a run cleanly: the position in hand is journaled whole, the
+// session's run_stats.json entry says it was interrupted, the exit code is 130 and the message
+// gives the exact command that continues the run; following it literally completes the run
+// with every position exactly once.
+TEST(ResumeAfterSignal, StopsAfterThePositionInHandAndPrintsTheCommandThatContinues) {
+  TempDir dir;
+  testing::EmulatedRigProcess rig(dir);
+  const std::filesystem::path run_dir = dir / "run";
+  std::vector<std::string> command = rig.run_args(run_dir.string());
+  for (const char* a : {"--psi", "-8", "8", "4", "--phi", "-8", "8", "4"}) command.push_back(a);  // 25 + 2 zero revisits
+  std::string printed;  // the command the previous session printed
+  size_t measured = 0;
+  int session = 0;
+  for (const int sig : {SIGINT, SIGTERM}) {
+    const std::filesystem::path err = dir / ("err-" + std::to_string(session));
+    std::vector<std::string> argv = {"/bin/sh", "-c", "exec \"$0\" \"$@\" 2>" + err.string()};
+    if (printed.empty()) {
+      argv.insert(argv.end(), command.begin(), command.end());
+    } else {
+      argv = {"/bin/sh", "-c", "exec " + printed.replace(0, std::string("goniocal").size(), GONIOCAL_CLI) + " 2>" +
+                                   err.string()};
+    }
+    ChildProcess host(argv);
+    const size_t before = journal_lines(run_dir / "journal");
+    const auto deadline = std::chrono::steady_clock::now() + 300s;
+    while (journal_lines(run_dir / "journal") < before + 3 && std::chrono::steady_clock::now() < deadline &&
+           !host.wait(0ms)) {
+      std::this_thread::sleep_for(5ms);
+    }
+    ASSERT_FALSE(host.wait(0ms)) << "the run ended before the signal";
+    ::kill(host.pid(), sig);
+    EXPECT_EQ(host.wait(120s), 130) << "signal " << sig;
+    std::ifstream err_in(err);
+    const std::string err_text((std::istreambuf_iterator<char>(err_in)), {});
+    const size_t at = err_text.find("Continue with: ");
+    ASSERT_NE(at, std::string::npos) << err_text;
+    printed = err_text.substr(at + 15, err_text.find('\n', at) - at - 15);
+    EXPECT_EQ(printed.rfind("goniocal run --resume " + run_dir.string() + " --port " + rig.pty + " --camera " +
+                                rig.camera + " --no-progress",
+                            0),
+              0u)
+        << printed;
+
+    const acquisition::JournalContents journal = acquisition::read_journal(run_dir / "journal");
+    EXPECT_EQ(journal.torn_bytes, 0u) << "the position in hand was finished, not cut off";
+    ASSERT_FALSE(journal.notes.empty());
+    EXPECT_EQ(journal.notes.back().kind, "interrupted");
+    std::ifstream stats_in(run_dir / "run_stats.json");
+    const nlohmann::json stats = nlohmann::json::parse(stats_in);
+    ASSERT_EQ(stats["sessions"].size(), static_cast<size_t>(session + 1));
+    const nlohmann::json& entry = stats["sessions"][static_cast<size_t>(session)];
+    EXPECT_EQ(entry["ended"], "interrupted");
+    measured += entry["positions_measured"].get<size_t>();
+    EXPECT_EQ(measured, journal.observations.size()) << "the stats count what the journal holds";
+    ++session;
+  }
+  auto finished = run_command({"/bin/sh", "-c", "exec " + printed.replace(0, 8, GONIOCAL_CLI)}, 600s);
+  ASSERT_EQ(finished.exit_code, 0) << finished.out << finished.err;
+  const acquisition::JournalContents journal = acquisition::read_journal(run_dir / "journal");
+  std::vector<int> indices;
+  for (const auto& o : journal.observations) indices.push_back(o.index);
+  std::sort(indices.begin(), indices.end());
+  ASSERT_EQ(indices.size(), 27u);
+  for (int i = 0; i < 27; ++i) EXPECT_EQ(indices[static_cast<size_t>(i)], i) << "each position exactly once";
 }
 
 }  // namespace
