@@ -17,9 +17,9 @@
 #include "acquisition/solve_run.h"
 #include "io/atomic_file.h"
 #include "io/error.h"
-#include "io/provenance.h"
 #include "io/format.h"
 #include "io/progress.h"
+#include "io/provenance.h"
 
 namespace goniocal::acquisition {
 
