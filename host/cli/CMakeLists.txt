@@ -10,7 +10,7 @@ target_link_libraries(goniocal PRIVATE goniocal_calib goniocal_report)
 target_sources(goniocal PRIVATE rig_commands.cpp)
 target_link_libraries(goniocal PRIVATE goniocal_rig nlohmann_json::nlohmann_json)
 target_sources(goniocal PRIVATE camera_commands.cpp)
-target_link_libraries(goniocal PRIVATE goniocal_camera goniocal_vision nlohmann_json::nlohmann_json)
+target_link_libraries(goniocal PRIVATE goniocal_camera goniocal_vision goniocal_imageio nlohmann_json::nlohmann_json)
 target_sources(goniocal PRIVATE flash_commands.cpp)
 # Where the installed firmware image is (packaging/CMakeLists.txt): beside the installed program
 # (wherever the prefix was moved), then where this build's prefix puts it.

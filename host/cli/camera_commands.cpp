@@ -8,8 +8,10 @@
 #include <vector>
 
 #include "camera/camera.h"
+#include "camera/grab.h"
 #include "cli/commands.h"
 #include "cli/style.h"
+#include "imageio/image_codec.h"
 #include "io/error.h"
 #include "vision/image_file.h"
 #include "vision/spot.h"
@@ -98,11 +100,50 @@ void add_spot_command(CLI::App& app, int& exit_code) {
   });
 }
 
+
+// `goniocal camera grab`: one frame from any camera backend, written as an image file (issue 18).
+void add_camera_grab_command(CLI::App& app, int& exit_code) {
+  struct Options {
+    std::string camera, output;
+    double exposure_us = 0, gain_db = 0;
+    double timeout_s = 5;
+  };
+  auto opts = std::make_shared<Options>();
+  auto* group = app.add_subcommand("camera", "One camera: grab a frame");
+  group->require_subcommand(1);
+  examples(group, {"goniocal camera grab --camera aravis:CAM-SERIAL -o frame.png"});
+  auto* cmd = group->add_subcommand("grab", "Grab one free-running frame and write it as PNG, TIFF or PGM (by the "
+                                            "extension; -: PNG on stdout)");
+  cmd->add_option("--camera", opts->camera, "aravis:NAME, v4l2:/dev/videoN or replay:PATH")->required();
+  cmd->add_option("-o,--output", opts->output, "the image file (.png, .tif, .pgm; -: PNG on stdout)")->required();
+  auto* exposure = cmd->add_option("--exposure-us", opts->exposure_us, "set the exposure first")->check(positive());
+  auto* gain = cmd->add_option("--gain-db", opts->gain_db, "set the gain first")->check(non_negative());
+  cmd->add_option("--timeout-s", opts->timeout_s, "how long to wait for the frame")->capture_default_str()->check(positive());
+  examples(cmd, {"goniocal camera grab --camera aravis:CAM-SERIAL -o frame.png",
+                 "goniocal camera grab --camera aravis:CAM-SERIAL --exposure-us 2000 -o - | display",
+                 "goniocal camera grab --camera replay:night1/frames -o first.tif"});
+  cmd->callback([opts, exposure, gain, &exit_code] {
+    camera::CameraConfig config;
+    if (*exposure) config.exposure_us = opts->exposure_us;
+    if (*gain) config.gain_db = opts->gain_db;
+    const camera::Frame frame = camera::grab_one(opts->camera, config, std::chrono::milliseconds(
+                                                                            static_cast<long>(opts->timeout_s * 1000)));
+    if (is_stdout(opts->output))
+      write_output(opts->output, imageio::encode_png(frame.image));
+    else
+      imageio::write_image(opts->output, frame.image);
+    std::fprintf(stderr, "%s: %dx%d, %d bits, frame id %llu from %s\n", opts->output.c_str(), frame.image.cols,
+                 frame.image.rows, frame.bits, static_cast<unsigned long long>(frame.frame_id), opts->camera.c_str());
+    exit_code = 0;
+  });
+}
+
 }  // namespace
 
 void add_camera_commands(CLI::App& app, int& exit_code) {
   add_cameras_command(app, exit_code);
   add_spot_command(app, exit_code);
+  add_camera_grab_command(app, exit_code);
 }
 
 }  // namespace goniocal::cli

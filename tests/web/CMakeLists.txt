@@ -1,0 +1,12 @@
+# Seeing the rig (issue 18): `goniocal camera grab`, the web server, `goniocal live` in a browser.
+goniocal_add_gtest(web_grab_tests web SOURCES grab_test.cpp
+  LIBS goniocal_test_support goniocal_imageio goniocal_vision)
+target_compile_definitions(web_grab_tests PRIVATE GONIOCAL_EXE="$<TARGET_FILE:goniocal>")
+add_dependencies(web_grab_tests goniocal)
+
+# The same against Aravis's fake GigE camera in this process (it owns 127.0.0.1:3956: OWN_NETWORK).
+goniocal_add_gtest(web_grab_gige_tests web SOURCES grab_gige_test.cpp
+  LIBS goniocal_test_support goniocal_camera goniocal_imageio goniocal_vision PkgConfig::ARAVIS TIMEOUT 120 OWN_NETWORK)
+target_include_directories(web_grab_gige_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+target_compile_definitions(web_grab_gige_tests PRIVATE GONIOCAL_EXE="$<TARGET_FILE:goniocal>")
+add_dependencies(web_grab_gige_tests goniocal)
