@@ -61,6 +61,9 @@ add_custom_command(OUTPUT ${_completion}
 add_custom_target(goniocal_bash_completion ALL DEPENDS ${_completion})
 install(FILES ${_completion} DESTINATION ${CMAKE_INSTALL_DATADIR}/bash-completion/completions COMPONENT goniocal)
 
+# The udev rule (the rig's /dev/goniocal-rig-SERIAL) and the systemd units of an overnight run.
+install(FILES udev/60-goniocal-rig.rules DESTINATION ${GONIOCAL_UDEV_RULES_DIR} COMPONENT goniocal)
+
 # Debian's copyright file and a gzip -9n changelog in each package's doc directory. The changelog
 # is kept by hand; its newest entry must be this version.
 file(STRINGS ${CMAKE_CURRENT_SOURCE_DIR}/debian/changelog _changelog_top LIMIT_COUNT 1)

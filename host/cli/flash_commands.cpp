@@ -137,7 +137,7 @@ void run_flash(const FlashCommandOptions& o) {
                                              ", this host is goniocal " + GONIOCAL_VERSION +
                                              ": install the matching goniocal-firmware, or give the image's path");
   }
-  if (!o.json_output) {
+  if (!o.json_output && !o.dry_run) {
     io::info("image: %s, firmware %s (%s), board %s, %zu bytes", image_path.c_str(), record.firmware_version.c_str(),
              record.build_id.c_str(), record.board_name.c_str(), image.bytes.size());
   }
@@ -267,6 +267,7 @@ void add_flash_commands(CLI::App& app, int& exit_code) {
     } else if (o->entry == "lines") {
       throw Error(ErrorKind::usage, "--entry lines needs --lines SEQUENCE (e.g. '-rts&dtr,rts:rts')");
     }
+    if (!o->dry_run) o->rig.port = transport::resolve_port(o->rig.port);  // --port auto
     run_flash(*o);
     exit_code = 0;
   });

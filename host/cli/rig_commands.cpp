@@ -1,7 +1,9 @@
 // `goniocal ports` and the `rig` command group with `rig info`. Other areas add their rig
 // subcommands to the same group (app.get_subcommand("rig")) using rig_options.h.
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <cstdio>
+#include <filesystem>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -25,6 +27,26 @@ std::string hex4(int v) {
 
 void print_ports(bool as_json) {
   auto ports = transport::list_serial_ports();
+  // Which of them is a rig: the ones the udev rule linked as /dev/goniocal-rig-SERIAL. A link to
+  // a port libserialport does not list (a pseudo-terminal) is shown too.
+  const std::vector<transport::RigPort> rigs = transport::rig_ports();
+  auto rig_link = [&rigs](const std::string& name) {
+    std::error_code error;
+    const std::string device = std::filesystem::canonical(name, error).string();
+    for (const auto& r : rigs) {
+      if (!error && r.device == device) return r.link;
+    }
+    return std::string();
+  };
+  for (const auto& r : rigs) {
+    if (std::none_of(ports.begin(), ports.end(), [&](const auto& p) { return rig_link(p.name) == r.link; })) {
+      transport::PortInfo p;
+      p.name = r.device;
+      p.kind = transport::is_pty(r.device) ? "pty" : "other";
+      p.description = "not a port libserialport lists";
+      ports.push_back(p);
+    }
+  }
   if (as_json) {
     json out = json::array();
     for (const auto& p : ports) {
@@ -34,6 +56,9 @@ void print_ports(bool as_json) {
       j["manufacturer"] = p.manufacturer;
       j["product"] = p.product;
       j["serial_number"] = p.serial_number;
+      const std::string link = rig_link(p.name);
+      j["rig"] = !link.empty();
+      j["rig_link"] = link.empty() ? json(nullptr) : json(link);
       out.push_back(j);
     }
     std::printf("%s\n", out.dump(2).c_str());
@@ -45,11 +70,14 @@ void print_ports(bool as_json) {
   }
   for (const auto& p : ports) {
     std::string usb = p.usb_vid && p.usb_pid ? hex4(*p.usb_vid) + ":" + hex4(*p.usb_pid) : "-";
-    std::printf("%-20s %-9s %-9s %s\n", p.name.c_str(), p.kind.c_str(), usb.c_str(), p.description.c_str());
+    const std::string link = rig_link(p.name);
+    std::printf("%-20s %-9s %-9s %s%s\n", p.name.c_str(), p.kind.c_str(), usb.c_str(), p.description.c_str(),
+                link.empty() ? "" : ("  [rig: " + link + "]").c_str());
   }
 }
 
-void print_info(const RigPortOptions& options, bool as_json) {
+void print_info(RigPortOptions options, bool as_json) {
+  options.port = transport::resolve_port(options.port);  // --port auto: the rig's own link
   auto rig = open_rig(options);
   const rig::RigStatus status = rig->status();
   const link::LinkHealth health = rig->health();
@@ -96,7 +124,8 @@ void print_info(const RigPortOptions& options, bool as_json) {
 }  // namespace
 
 void add_rig_port_options(CLI::App& command, RigPortOptions& options) {
-  command.add_option("--port,-p", options.port, "Serial device, pty path or tcp://HOST:PORT")->required();
+  command.add_option("--port,-p", options.port, "Serial device, pty path, tcp://HOST:PORT, or auto (the one /dev/goniocal-rig-SERIAL)")
+      ->required();
   command.add_option("--baud", options.baud, "Baud rate (serial ports)")->capture_default_str();
   command.add_option("--parity", options.parity, "none, odd or even")->capture_default_str();
   command.add_option("--flow", options.flow, "none, rtscts or xonxoff")->capture_default_str();
@@ -112,7 +141,7 @@ std::unique_ptr<rig::RigClient> open_rig(const RigPortOptions& options) {
   link_options.serial.flow = transport::parse_flow_control(options.flow);
   link_options.request_timeout = std::chrono::milliseconds(options.timeout_ms);
   link_options.connect_timeout = std::chrono::milliseconds(std::max(1500, options.timeout_ms));
-  return rig::RigClient::open(options.port, link_options);
+  return rig::RigClient::open(transport::resolve_port(options.port), link_options);
 }
 
 json rig_identity_json(const rig::RigIdentity& id) {
@@ -167,10 +196,10 @@ json rig_status_json(const rig::RigStatus& s) {
 }
 
 void add_rig_commands(CLI::App& app, int& exit_code) {
-  auto* ports = app.add_subcommand("ports", "List serial ports with USB VID:PID and description");
+  auto* ports = app.add_subcommand("ports", "List serial ports with USB VID:PID and description, and which is a rig (/dev/goniocal-rig-SERIAL)");
   auto ports_json = std::make_shared<bool>(false);
   ports->add_flag("--json", *ports_json, "Print a JSON array of {name, description, kind, usb_vid, usb_pid, ...}");
-  examples(ports, {"goniocal ports", "goniocal ports --json"});
+  examples(ports, {"goniocal ports                     # a rig shows as [rig: /dev/goniocal-rig-SERIAL]", "goniocal ports --json"});
   ports->callback([&exit_code, ports_json] {
     print_ports(*ports_json);
     exit_code = 0;

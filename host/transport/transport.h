@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cstddef>
 #include <cstdint>
+#include <filesystem>
 #include <memory>
 #include <optional>
 #include <span>
@@ -71,5 +72,22 @@ struct PortInfo {
 
 // Every serial port libserialport finds (pseudo-terminals are never listed).
 std::vector<PortInfo> list_serial_ports();
+
+// A rig controller as the goniocal package's udev rule names it (packaging/udev/): the link
+// /dev/goniocal-rig-SERIAL (or /dev/goniocal-rig for a bridge without a serial number) and the
+// device it points at.
+struct RigPort {
+  std::string link;    // /dev/goniocal-rig-FT5XYZ
+  std::string device;  // /dev/ttyUSB0 (the link followed)
+};
+
+// The rigs present: one per device, under its -SERIAL link when it has one; sorted by link.
+// Links to nothing (a rig unplugged before udev removed them) are left out.
+std::vector<RigPort> rig_ports(const std::filesystem::path& dev_dir = "/dev");
+
+// `--port auto`: the one rig present (its link), else Error(device) when there is none and
+// Error(usage) when there are several, each message listing what was found. Any other port is
+// returned as it is.
+std::string resolve_port(const std::string& port, const std::filesystem::path& dev_dir = "/dev");
 
 }  // namespace goniocal::transport

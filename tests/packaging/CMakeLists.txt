@@ -7,3 +7,7 @@ foreach(case layout man_pages completion flash)
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_VERSION} ${case}
     TIMEOUT 120)
 endforeach()
+
+# `goniocal ports`' rig marks and `--port auto`: the links the udev rule makes, on real ptys.
+goniocal_add_gtest(packaging_rig_ports_test packaging SOURCES rig_ports_test.cpp
+  LIBS goniocal_transport goniocal_test_support)

@@ -20,7 +20,8 @@ case "$case_name" in
              share/bash-completion/completions/goniocal share/doc/goniocal/README.md \
              share/doc/goniocal/copyright share/doc/goniocal/changelog.gz share/doc/goniocal-firmware/copyright \
              share/goniocal/firmware/goniocal-fw-stm32f4.elf share/goniocal/firmware/goniocal-fw-stm32f4.bin \
-             share/goniocal/firmware/goniocal-fw-stm32f4.hex share/goniocal/firmware/goniocal-fw-stm32f4.json; do
+             share/goniocal/firmware/goniocal-fw-stm32f4.hex share/goniocal/firmware/goniocal-fw-stm32f4.json \
+             lib/udev/rules.d/60-goniocal-rig.rules; do
       [[ -e "$prefix/$f" ]] || fail "not installed: $f ($(find "$work/root" -type f | sed "s|$work/root||" | sort | tr '\n' ' '))"
     done
     outside=$(grep -E '^-- (Installing|Up-to-date): ' "$work/install.log" | grep -v -- " $prefix/" || true)
