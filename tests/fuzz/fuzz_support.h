@@ -44,22 +44,32 @@ bool accepts(F&& parse, ErrorKind allowed = ErrorKind::bad_input, std::string* w
 
 // A file of this process's own in the temporary directory, for readers that take a path. The
 // directory goes when the process exits normally (libFuzzer's end of -max_total_time/-runs).
-inline std::filesystem::path scratch_file(const std::string& name) {
+// `in_memory`: in /dev/shm when there is one (tmpfs: fsync returns at once), for targets whose
+// code under test syncs every write (the journal: 2.4x the executions per second measured).
+inline std::filesystem::path scratch_file(const std::string& name, bool in_memory = false) {
   struct ScratchDir {
-    std::filesystem::path path = std::filesystem::temp_directory_path() /
-                                 ("goniocal-fuzz-" + std::to_string(::getpid()));
-    ScratchDir() { std::filesystem::create_directories(path); }
+    std::filesystem::path path;
+    explicit ScratchDir(const std::filesystem::path& base) : path(base / ("goniocal-fuzz-" + std::to_string(::getpid()))) {
+      std::filesystem::create_directories(path);
+    }
     ~ScratchDir() {
       std::error_code ec;
       std::filesystem::remove_all(path, ec);
     }
   };
-  static const ScratchDir dir;
+  if (in_memory) {
+    std::error_code ec;
+    static const ScratchDir shm(std::filesystem::is_directory("/dev/shm", ec) ? std::filesystem::path("/dev/shm")
+                                                                             : std::filesystem::temp_directory_path());
+    return shm.path / name;
+  }
+  static const ScratchDir dir(std::filesystem::temp_directory_path());
   return dir.path / name;
 }
 
-inline std::filesystem::path write_scratch(const std::string& name, const uint8_t* data, size_t size) {
-  const std::filesystem::path path = scratch_file(name);
+inline std::filesystem::path write_scratch(const std::string& name, const uint8_t* data, size_t size,
+                                           bool in_memory = false) {
+  const std::filesystem::path path = scratch_file(name, in_memory);
   std::ofstream out(path, std::ios::binary | std::ios::trunc);
   out.write(reinterpret_cast<const char*>(data), static_cast<std::streamsize>(size));
   if (!out) fail("cannot write " + path.string());

@@ -1,7 +1,8 @@
 /* libFuzzer target: arbitrary bytes into the frame decoder (byte by byte), the link endpoint (in
  * chunks of every size) and every payload layout. Nothing may crash, read out of bounds or hit
  * undefined behaviour, and the invariants below must hold; in particular how the bytes are cut
- * into chunks must not change what the link makes of them. */
+ * into chunks must not change what the link makes of them. A custom mutator keeps frames valid
+ * (COBS and CRC) around mutated headers and payloads (LLVMFuzzerCustomMutator). */
 #include <stddef.h>
 #include <stdint.h>
 #include <stdlib.h>
@@ -12,6 +13,8 @@
 #include "goniocal/protocol/wire.h"
 
 int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size);
+size_t LLVMFuzzerMutate(uint8_t* data, size_t size, size_t max_size);
+size_t LLVMFuzzerCustomMutator(uint8_t* data, size_t size, size_t max_size, unsigned int seed);
 
 static void discard_tx(void* user, const uint8_t* bytes, size_t len) {
   (void)user;
@@ -102,6 +105,80 @@ static void fuzz_chunking(const uint8_t* data, size_t size) {
              sizeof(gp_link_counters)) != 0)
     abort();
   if (gp_link_in_flight(&by_byte.link) != gp_link_in_flight(&by_chunk.link)) abort();
+}
+
+/* Structure-aware mutation: the input is mostly a stream of frames (0x00 COBS(header payload
+ * CRC) 0x00), and random bytes almost never keep a CRC right. So most of the time one frame is
+ * COBS-decoded, its header and payload mutated (the version kept valid three times in four), and
+ * it is re-encoded with its right CRC; or a whole frame is duplicated (a retransmission), dropped
+ * or appended fresh. The rest of the time libFuzzer's own mutations. */
+static size_t frame_segments(const uint8_t* data, size_t size, size_t* starts, size_t* lens, size_t max) {
+  size_t count = 0;
+  for (size_t i = 0; i < size && count < max;) {
+    while (i < size && data[i] == 0) ++i;
+    const size_t start = i;
+    while (i < size && data[i] != 0) ++i;
+    if (i > start) {
+      starts[count] = start;
+      lens[count] = i - start;
+      ++count;
+    }
+  }
+  return count;
+}
+
+size_t LLVMFuzzerCustomMutator(uint8_t* data, size_t size, size_t max_size, unsigned int seed) {
+  uint32_t r = seed * 2654435761u + 1u;
+  if (size == 0 || max_size < GP_MAX_ENCODED_FRAME || r % 5u == 0) return LLVMFuzzerMutate(data, size, max_size);
+  /* Inputs of a few frames: longer ones run slower (every byte goes through three receivers)
+   * and reach nothing more (the window is 4 frames). */
+  if (max_size > 6u * GP_MAX_ENCODED_FRAME) max_size = 6u * GP_MAX_ENCODED_FRAME;
+  if (size > max_size) return LLVMFuzzerMutate(data, size, size);
+  static uint8_t out[1u << 16];
+  size_t starts[256], lens[256];
+  const size_t count = frame_segments(data, size, starts, lens, 256);
+  uint8_t raw[GP_MAX_RAW_FRAME + 8];
+  size_t body = 0;
+  size_t at = count ? starts[(r >> 4) % count] : size, len = count ? lens[(r >> 4) % count] : 0;
+  const uint32_t what = (r >> 12) % 8u;
+  if (count > 0 && what == 0) { /* a frame sent twice */
+    if (size + len + 2 > max_size || size + len + 2 > sizeof out) return LLVMFuzzerMutate(data, size, max_size);
+    memcpy(out, data, at + len);
+    out[at + len] = 0;
+    memcpy(out + at + len + 1, data + at, size - at);
+    memcpy(data, out, size + len + 1);
+    return size + len + 1;
+  }
+  if (count > 1 && what == 1) { /* a frame lost */
+    memmove(data + at, data + at + len, size - at - len);
+    return size - len;
+  }
+  if (count > 0 && what != 2) {
+    body = gp_cobs_decode(data + at, len, raw, sizeof raw);
+    body = body >= GP_CRC_SIZE ? body - GP_CRC_SIZE : 0;
+  } else { /* a new frame at the end */
+    at = size;
+    len = 0;
+  }
+  if (body < GP_HEADER_SIZE) {
+    const uint8_t header[GP_HEADER_SIZE] = {GP_PROTOCOL_VERSION_MAJOR, (uint8_t)(r >> 3), (uint8_t)(r >> 11),
+                                            (uint8_t)(r >> 19), GP_FLAG_RELIABLE};
+    memcpy(raw, header, GP_HEADER_SIZE);
+    body = GP_HEADER_SIZE;
+  }
+  body = LLVMFuzzerMutate(raw, body, GP_HEADER_SIZE + GP_MAX_PAYLOAD);
+  if (body < GP_HEADER_SIZE) return LLVMFuzzerMutate(data, size, max_size);
+  if ((r >> 20) % 4u != 0) raw[0] = GP_PROTOCOL_VERSION_MAJOR;
+  const gp_header h = {raw[0], raw[1], raw[2], raw[3], raw[4]};
+  uint8_t frame[GP_MAX_ENCODED_FRAME];
+  const size_t n = gp_frame_encode(&h, raw + GP_HEADER_SIZE, body - GP_HEADER_SIZE, frame, sizeof frame);
+  const size_t total = size - len + n;
+  if (n == 0 || total > max_size || total > sizeof out) return LLVMFuzzerMutate(data, size, max_size);
+  memcpy(out, data, at);
+  memcpy(out + at, frame, n);
+  memcpy(out + at + n, data + at + len, size - at - len);
+  memcpy(data, out, total);
+  return total;
 }
 
 int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
