@@ -20,7 +20,9 @@ namespace {
 std::vector<uint8_t> read_all(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) bad(path, "cannot be opened");
-  std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  std::vector<uint8_t> bytes;
+  char block[65536];
+  while (in.read(block, sizeof block) || in.gcount() > 0) bytes.insert(bytes.end(), block, block + in.gcount());
   if (in.bad()) bad(path, "cannot be read");
   return bytes;
 }
@@ -38,7 +40,13 @@ FirmwareImage assemble(const std::filesystem::path& path, const std::map<uint32_
     // An Intel HEX record at 0xFFFFFFF0 or an ELF segment near the top can run past 4 GiB.
     if (end > (uint64_t(1) << 32)) bad(path, "data at " + hex32(address) + " runs past the end of the 32-bit address space");
   }
-  if (end - image.base > 64u * 1024u * 1024u) bad(path, "spans more than 64 MiB: segments far apart");
+  // The largest STM32 flash is 4 MiB (goniocal's F405 has 1 MiB): an image spanning more is two
+  // memories in one file (flash and option bytes, or SRAM), never a flash image. The bound also
+  // keeps a small file from filling gigabytes with 0xFF.
+  if (end - image.base > kMaxImageSpan) {
+    bad(path, "spans " + std::to_string(end - image.base) + " bytes from " + hex32(image.base) + ", more than " +
+                  std::to_string(kMaxImageSpan / (1024 * 1024)) + " MiB: its segments are far apart (flash and another memory?)");
+  }
   image.bytes.assign(static_cast<size_t>(end - image.base), 0xFF);
   for (const auto& [address, data] : segments) {
     std::memcpy(image.bytes.data() + (address - image.base), data.data(), data.size());
@@ -60,23 +68,25 @@ FirmwareImage load_hex(const std::filesystem::path& path) {
   uint32_t upper = 0;  // from extended linear (04) or segment (02) address records
   bool ended = false;
   std::string line;
+  std::vector<uint8_t> rec;
   for (int number = 1; std::getline(in, line); ++number) {
     if (!line.empty() && line.back() == '\r') line.pop_back();
     if (line.empty()) continue;
-    const std::string where = "line " + std::to_string(number);
-    if (ended) bad(path, where + ": data after the end-of-file record");
-    if (line[0] != ':' || line.size() < 11 || line.size() % 2 == 0) bad(path, where + ": not an Intel HEX record");
-    std::vector<uint8_t> rec;
+    // Made only for an error: a 1 MiB image has 32,768 lines.
+    auto where = [number] { return "line " + std::to_string(number); };
+    if (ended) bad(path, where() + ": data after the end-of-file record");
+    if (line[0] != ':' || line.size() < 11 || line.size() % 2 == 0) bad(path, where() + ": not an Intel HEX record");
+    rec.clear();
     for (size_t i = 1; i < line.size(); i += 2) {
       int hi = hex_digit(line[i]), lo = hex_digit(line[i + 1]);
-      if (hi < 0 || lo < 0) bad(path, where + ": a character that is not a hex digit");
+      if (hi < 0 || lo < 0) bad(path, where() + ": a character that is not a hex digit");
       rec.push_back(static_cast<uint8_t>(hi * 16 + lo));
     }
     const size_t count = rec[0];
-    if (rec.size() != count + 5) bad(path, where + ": its byte count does not match its length");
+    if (rec.size() != count + 5) bad(path, where() + ": its byte count does not match its length");
     uint8_t sum = 0;
     for (uint8_t b : rec) sum = static_cast<uint8_t>(sum + b);
-    if (sum != 0) bad(path, where + ": checksum mismatch");
+    if (sum != 0) bad(path, where() + ": checksum mismatch");
     const uint32_t offset = static_cast<uint32_t>(rec[1] << 8 | rec[2]);
     const uint8_t type = rec[3];
     const uint8_t* data = rec.data() + 4;
@@ -91,22 +101,22 @@ FirmwareImage load_hex(const std::filesystem::path& path) {
             break;
           }
         }
-        if (segments.count(address)) bad(path, where + ": data for an address given twice");
+        if (segments.count(address)) bad(path, where() + ": data for an address given twice");
         segments[address].assign(data, data + count);
         break;
       }
       case 0x01: ended = true; break;
       case 0x02:
-        if (count != 2) bad(path, where + ": extended segment address record of wrong length");
+        if (count != 2) bad(path, where() + ": extended segment address record of wrong length");
         upper = static_cast<uint32_t>((data[0] << 8 | data[1]) << 4);
         break;
       case 0x04:
-        if (count != 2) bad(path, where + ": extended linear address record of wrong length");
+        if (count != 2) bad(path, where() + ": extended linear address record of wrong length");
         upper = static_cast<uint32_t>(data[0] << 8 | data[1]) << 16;
         break;
       case 0x03:
       case 0x05: break;  // start addresses: the vector table says where to start
-      default: bad(path, where + ": unknown record type " + std::to_string(type));
+      default: bad(path, where() + ": unknown record type " + std::to_string(type));
     }
   }
   if (!ended) bad(path, "has no end-of-file record: truncated?");

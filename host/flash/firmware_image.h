@@ -39,8 +39,12 @@ struct FirmwareImage {
   uint32_t end() const { return base + static_cast<uint32_t>(bytes.size()); }
 };
 
+// The most an image may span from its first byte to its last (8 MiB).
+inline constexpr uint64_t kMaxImageSpan = 8u * 1024u * 1024u;
+
 // Reads a .bin (placed at `bin_base`), Intel .hex or ELF32 ARM .elf, chosen by extension.
-// Throws Error(bad_input) naming the file and the line, record or header at fault.
+// Throws Error(bad_input) naming the file and the line, record or header at fault, and for an
+// image spanning more than kMaxImageSpan.
 FirmwareImage load_firmware_image(const std::filesystem::path& path, uint32_t bin_base = 0x08000000u);
 
 // The firmware's version/build-id record: 128 bytes at image offset 0x200, stamped after linking

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cstdio>
 #include <fstream>
 
 #include "io/error.h"
@@ -126,6 +127,48 @@ TEST_F(TempDir, GarbageHexNamesTheLine) {
   auto path2 = write("garbage2.hex", ":10000000ZZ\n");
   std::string msg = error_of([&] { load_firmware_image(path2); }, ErrorKind::bad_input);
   EXPECT_NE(msg.find("line 1"), std::string::npos) << msg;
+}
+
+// Intel HEX of one byte at each address (an extended linear address record before each).
+std::string hex_bytes_at(std::initializer_list<uint32_t> addresses) {
+  auto record = [](uint8_t type, uint16_t offset, std::vector<uint8_t> data) {
+    std::vector<uint8_t> r = {static_cast<uint8_t>(data.size()), static_cast<uint8_t>(offset >> 8),
+                              static_cast<uint8_t>(offset), type};
+    r.insert(r.end(), data.begin(), data.end());
+    uint8_t sum = 0;
+    for (uint8_t b : r) sum = static_cast<uint8_t>(sum + b);
+    r.push_back(static_cast<uint8_t>(-sum));
+    std::string line = ":";
+    char digits[3];
+    for (uint8_t b : r) {
+      std::snprintf(digits, sizeof digits, "%02X", b);
+      line += digits;
+    }
+    return line + "\n";
+  };
+  std::string out;
+  for (uint32_t a : addresses) {
+    out += record(0x04, 0, {static_cast<uint8_t>(a >> 24), static_cast<uint8_t>(a >> 16)});
+    out += record(0x00, static_cast<uint16_t>(a), {0x5A});
+  }
+  return out + record(0x01, 0, {});
+}
+
+TEST_F(TempDir, SegmentsFartherApartThanAnyFlashAreRefused) {
+  const uint32_t base = 0x08000000u;
+  const auto last_inside = static_cast<uint32_t>(base + kMaxImageSpan - 1);
+  const FirmwareImage fits = load_firmware_image(write("fits.hex", hex_bytes_at({base, last_inside})));
+  EXPECT_EQ(fits.base, base);
+  EXPECT_EQ(fits.bytes.size(), kMaxImageSpan);
+  EXPECT_EQ(fits.bytes.back(), 0x5A);
+  EXPECT_EQ(fits.bytes[1], 0xFF);  // the gap is erased flash
+  // Flash and the option bytes (0x1FFFC000) in one file: refused, naming the span, not filled.
+  const auto path = write("two-memories.hex", hex_bytes_at({base, 0x1FFFC000u}));
+  const std::string msg = error_of([&] { load_firmware_image(path); }, ErrorKind::bad_input);
+  EXPECT_NE(msg.find("two-memories.hex"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("more than 8 MiB"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("0x08000000"), std::string::npos) << msg;
+  EXPECT_THROW(load_firmware_image(write("just-over.hex", hex_bytes_at({base, last_inside + 1}))), Error);
 }
 
 TEST_F(TempDir, ElfForAnotherMachineIsRefused) {

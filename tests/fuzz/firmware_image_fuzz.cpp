@@ -23,19 +23,27 @@ namespace {
 // Intel HEX of the image: 32 data bytes a record, an extended linear address record wherever the
 // upper 16 bits change.
 std::string to_hex(const flash::FirmwareImage& image) {
+  // By hand, not snprintf per byte: an image may span 64 MiB, and this runs on every input.
+  static constexpr char digits[] = "0123456789ABCDEF";
   std::string out;
+  out.reserve(image.bytes.size() / 32 * 77 + 64);
+  auto byte = [&](uint8_t b) {
+    out += digits[b >> 4];
+    out += digits[b & 0xF];
+  };
   auto record = [&](uint8_t type, uint16_t offset, const uint8_t* bytes, size_t n) {
-    char field[16];
     uint8_t sum = static_cast<uint8_t>(n + (offset >> 8) + (offset & 0xFF) + type);
-    std::snprintf(field, sizeof field, ":%02X%04X%02X", static_cast<unsigned>(n), offset, type);
-    out += field;
+    out += ':';
+    byte(static_cast<uint8_t>(n));
+    byte(static_cast<uint8_t>(offset >> 8));
+    byte(static_cast<uint8_t>(offset));
+    byte(type);
     for (size_t i = 0; i < n; ++i) {
-      std::snprintf(field, sizeof field, "%02X", bytes[i]);
-      out += field;
+      byte(bytes[i]);
       sum = static_cast<uint8_t>(sum + bytes[i]);
     }
-    std::snprintf(field, sizeof field, "%02X\n", static_cast<uint8_t>(-sum) & 0xFF);
-    out += field;
+    byte(static_cast<uint8_t>(-sum));
+    out += '\n';
   };
   int64_t upper = -1;
   for (size_t at = 0; at < image.bytes.size();) {
@@ -84,6 +92,13 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     fuzz::fail("an image running past the 32-bit address space: " + flash::hex32(image.base) + " + " +
                std::to_string(image.bytes.size()) + " bytes");
 
+  const flash::TargetMemory target;
+  // Written out and read back only what could be flashed: a bigger image (up to 8 MiB) is refused
+  // by the checks below anyway, and round-tripping megabytes of it made one input take seconds.
+  if (image.bytes.size() > target.flash_size) {
+    (void)fuzz::accepts([&] { (void)flash::check_image_fits_target(image, target); }, ErrorKind::incompatible);
+    return 0;
+  }
   const std::string hex = to_hex(image);
   flash::FirmwareImage back;
   std::string why;
@@ -96,7 +111,6 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     fuzz::fail("the image written as .bin is refused: " + why);
   same(image, back, ".bin");
 
-  const flash::TargetMemory target;
   flash::FirmwareRecord record;
   if (!fuzz::accepts([&] { record = flash::check_image_fits_target(image, target); }, ErrorKind::incompatible)) {
     (void)fuzz::accepts([&] { (void)flash::read_firmware_record(image); }, ErrorKind::incompatible);
