@@ -45,11 +45,17 @@ target_include_directories(fz_protocol PUBLIC ${src}/protocol/include)
 set(firmware_sources config.c core.c dispatch.c events.c firmware.c homing.c motion.c profile.c
     safety.c trigger.c)
 list(TRANSFORM firmware_sources PREPEND ${src}/firmware/core/)
-add_library(fz_firmware OBJECT ${firmware_sources} ${src}/firmware/port/sim/plant.c
-            ${src}/firmware/port/sim/board.c)
+add_library(fz_firmware OBJECT ${firmware_sources})
 target_include_directories(fz_firmware PUBLIC ${src}/firmware/include ${src}/firmware/core
                            ${src}/firmware/port/sim)
 target_link_libraries(fz_firmware PUBLIC fz_protocol)
+# The simulated board and plant the firmware runs on are not what is fuzzed, but they run every
+# 0.1 ms step tick of up to 6 s of virtual time per input: without coverage instrumentation
+# (ASan and UBSan kept) firmware_dispatch runs several times faster (docs/RELIABILITY.md).
+add_library(fz_sim_board OBJECT ${src}/firmware/port/sim/plant.c ${src}/firmware/port/sim/board.c)
+target_include_directories(fz_sim_board PUBLIC ${src}/firmware/include ${src}/firmware/core ${src}/firmware/port/sim)
+target_link_libraries(fz_sim_board PUBLIC fz_protocol)
+target_compile_options(fz_sim_board PRIVATE -fno-sanitize=fuzzer-no-link)
 
 # io and imageio: every source the main build lists for them (passed in by tests/fuzz/CMakeLists.txt,
 # as for the image modules below), so a new file there cannot break this build.
@@ -78,7 +84,7 @@ function(goniocal_fuzzer name source)
 endfunction()
 
 goniocal_fuzzer(protocol_decoder protocol_decoder_fuzz.c fz_protocol)
-goniocal_fuzzer(firmware_dispatch firmware_dispatch_fuzz.c fz_firmware fz_protocol m)
+goniocal_fuzzer(firmware_dispatch firmware_dispatch_fuzz.c fz_firmware fz_sim_board fz_protocol m)
 goniocal_fuzzer(observations_csv observations_csv_fuzz.cpp fz_io Eigen3::Eigen)
 target_sources(observations_csv_fuzz PRIVATE ${src}/host/calib/observations.cpp)
 goniocal_fuzzer(plan plan_fuzz.cpp fz_io nlohmann_json::nlohmann_json)
