@@ -63,6 +63,9 @@ install(FILES ${_completion} DESTINATION ${CMAKE_INSTALL_DATADIR}/bash-completio
 
 # The udev rule (the rig's /dev/goniocal-rig-SERIAL) and the systemd units of an overnight run.
 install(FILES udev/60-goniocal-rig.rules DESTINATION ${GONIOCAL_UDEV_RULES_DIR} COMPONENT goniocal)
+install(FILES systemd/goniocal-run@.service DESTINATION ${GONIOCAL_SYSTEMD_SYSTEM_UNIT_DIR} COMPONENT goniocal)
+install(FILES systemd/goniocal-run@.user.service DESTINATION ${GONIOCAL_SYSTEMD_USER_UNIT_DIR}
+        RENAME goniocal-run@.service COMPONENT goniocal)
 
 # Debian's copyright file and a gzip -9n changelog in each package's doc directory. The changelog
 # is kept by hand; its newest entry must be this version.

@@ -11,6 +11,7 @@
 #include "cli/style.h"
 #include "io/error.h"
 #include "model/camera_model.h"
+#include "transport/transport.h"
 
 namespace goniocal::cli {
 namespace {
@@ -83,6 +84,7 @@ int run(RunCommandOptions& o) {
   }
   if (o.directory.empty()) throw Error(ErrorKind::usage, "--dir DIR is required for a run");
   if (o.run.port.empty() || o.run.camera.empty()) throw Error(ErrorKind::usage, "--port and --camera are required for a run");
+  o.run.port = transport::resolve_port(o.run.port);  // --port auto: the one rig's /dev/goniocal-rig-SERIAL
   o.run.directory = o.directory;
   o.run.progress = !o.no_progress;
   std::printf("%s", acquisition::describe_plan(plan).c_str());
@@ -113,7 +115,7 @@ void add_run_commands(CLI::App& app, int& exit_code) {
                       "Continue the run in DIR (or in --dir) from its journal, with the plan it was started with")
           ->expected(0, 1)
           ->type_name("[DIR]");
-  cmd->add_option("--port", o->run.port, "Rig controller: serial device, pty path or tcp://HOST:PORT");
+  cmd->add_option("--port", o->run.port, "Rig controller: serial device, pty path, tcp://HOST:PORT, or auto (the one /dev/goniocal-rig-SERIAL)");
   cmd->add_option("--camera", o->run.camera, "Camera: aravis:ID, v4l2:/dev/videoN or replay:DIR");
   cmd->add_option("--trigger-line", o->run.trigger_line, "Camera input wired to the rig's trigger output")
       ->capture_default_str()
@@ -130,7 +132,8 @@ void add_run_commands(CLI::App& app, int& exit_code) {
   cmd->add_flag("--no-progress", o->no_progress, "No progress bar");
   examples(cmd, {"goniocal run plan.json --dry-run                 # positions and duration, moves nothing",
                  "goniocal run --dir night1 --port /dev/ttyUSB0 --camera aravis:CAM-SERIAL",
-                 "goniocal run --resume night1 --port /dev/ttyUSB0 --camera aravis:CAM-SERIAL"});
+                 "goniocal run --resume night1 --port /dev/ttyUSB0 --camera aravis:CAM-SERIAL",
+                 "goniocal run --resume night1 --port auto --camera aravis:CAM-SERIAL   # the one rig plugged in"});
   cmd->callback([o, resume, &exit_code] {
     o->resume_given = resume->count() > 0;
     exit_code = run(*o);
