@@ -33,6 +33,17 @@ target_link_options(goniocal_fw_stm32f4 PRIVATE
   -T${port_dir}/stm32f405.ld
   -Wl,-Map=${CMAKE_CURRENT_BINARY_DIR}/${image}.map)
 
+# A new commit relinks the image, so the stamp below gives it the tree's build id.
+set(build_id_file ${CMAKE_CURRENT_BINARY_DIR}/build_id.txt)
+add_custom_target(goniocal_fw_stm32f4_build_id
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DOUTPUT=${build_id_file}
+          -P ${port_dir}/build_id_changed.cmake
+  BYPRODUCTS ${build_id_file}
+  COMMENT "Checking the firmware's build id"
+  VERBATIM)
+add_dependencies(goniocal_fw_stm32f4 goniocal_fw_stm32f4_build_id)
+set_property(TARGET goniocal_fw_stm32f4 APPEND PROPERTY LINK_DEPENDS ${build_id_file})
+
 set(out ${CMAKE_CURRENT_BINARY_DIR}/${image})
 add_custom_command(TARGET goniocal_fw_stm32f4 POST_BUILD
   COMMAND ${Python3_EXECUTABLE} ${port_dir}/tools/stamp_image.py
