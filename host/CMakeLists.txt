@@ -3,7 +3,7 @@
 # files), camera, vision (spot),
 # chessboard, model (the camera model), calib (solvers), report (plots), flash (AN3155),
 # acquisition; cli holds the thin `goniocal` front end.
-set(GONIOCAL_HOST_MODULES io transport link rig flash imageio camera vision chessboard model calib report acquisition emulation)
+set(GONIOCAL_HOST_MODULES io transport link rig flash imageio camera vision chessboard model calib report acquisition emulation web)
 foreach(module IN LISTS GONIOCAL_HOST_MODULES)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
     add_subdirectory(${module})

@@ -10,3 +10,6 @@ goniocal_add_gtest(web_grab_gige_tests web SOURCES grab_gige_test.cpp
 target_include_directories(web_grab_gige_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 target_compile_definitions(web_grab_gige_tests PRIVATE GONIOCAL_EXE="$<TARGET_FILE:goniocal>")
 add_dependencies(web_grab_gige_tests goniocal)
+
+# The HTTP server over real loopback sockets: routes, token and CSRF rules, every bad request a 4xx.
+goniocal_add_gtest(web_server_tests web SOURCES server_test.cpp LIBS goniocal_web nlohmann_json::nlohmann_json)
