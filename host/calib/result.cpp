@@ -85,6 +85,18 @@ PixelBox calibrated_field(const CalibrationResult& r) {
 
 std::string result_to_json(const CalibrationResult& r) {
   json j;
+  j["format"] = kResultFormat;
+  j["format_version"] = kResultFormatVersion;
+  const Provenance& prov = r.provenance;
+  j["goniocal_version"] = {{"version", prov.goniocal_version}, {"git_commit", prov.git_commit}, {"build_date", prov.build_date}};
+  j["created_utc"] = prov.created_utc;
+  j["command_line"] = prov.command_line;
+  j["inputs"] = json::array();
+  for (const InputFile& f : prov.inputs) {
+    j["inputs"].push_back({{"role", f.role}, {"path", f.path}, {"sha256", f.sha256}, {"bytes", f.bytes}});
+  }
+  j["status"] = r.status;
+  j["failure"] = r.failure;
   j["model"] = r.model;
   j["camera"] = {{"width", r.camera.width},
                  {"height", r.camera.height},
@@ -174,6 +186,36 @@ CalibrationResult result_from_json(std::string_view text, const std::string& whe
   }
   CalibrationResult r;
   try {
+    if (j.contains("format") && j["format"] != kResultFormat)
+      bad(where, "key 'format' is " + j["format"].dump() + ", not \"" + kResultFormat + "\": not a goniocal result");
+    if (j.contains("format_version")) {
+      const int version = whole<int>(j["format_version"], where, "format_version");
+      if (version > kResultFormatVersion)
+        bad(where, "format_version " + std::to_string(version) + " is newer than this goniocal reads (" +
+                       std::to_string(kResultFormatVersion) + "): update goniocal");
+    }
+    Provenance& prov = r.provenance;
+    if (j.contains("goniocal_version") && j["goniocal_version"].is_object()) {
+      const auto& v = j["goniocal_version"];
+      prov.goniocal_version = v.value("version", "");
+      prov.git_commit = v.value("git_commit", "");
+      prov.build_date = v.value("build_date", "");
+    }
+    prov.created_utc = j.value("created_utc", "");
+    if (j.contains("command_line")) prov.command_line = j["command_line"].get<std::vector<std::string>>();
+    if (j.contains("inputs")) {
+      for (const auto& f : j["inputs"]) {
+        InputFile input;
+        input.role = member(f, "role", where).get<std::string>();
+        input.path = member(f, "path", where).get<std::string>();
+        input.sha256 = member(f, "sha256", where).get<std::string>();
+        input.bytes = whole<uintmax_t>(member(f, "bytes", where), where, "inputs.bytes");
+        prov.inputs.push_back(input);
+      }
+    }
+    r.status = j.value("status", "ok");
+    if (r.status != "ok" && r.status != "failed") bad(where, "key 'status' is '" + r.status + "', not ok or failed");
+    if (j.contains("failure")) r.failure = j["failure"].get<std::vector<std::string>>();
     r.model = member(j, "model", where).get<std::string>();
     if (j.contains("camera")) {
       const auto& c = j["camera"];

@@ -3,6 +3,8 @@
 //
 // API (stable; reuse it rather than writing another result format):
 //   CalibrationResult                     fill what your solver knows; leave the rest empty/NaN
+//   calib/writer.h write_calibration()    THE way to write a result: RESULT.json stamped with its
+//                                         provenance, the exports and the report, for every command
 //   result_to_json(r) / result_from_json(text, where)     RESULT.json text <-> struct
 //   write_result_json(path, r) / read_result_json(path)   atomically written; errors name the file
 //   fit_opencv_model(r)                   the nearest OpenCV 5-coefficient model of r's model,
@@ -10,17 +12,14 @@
 //   export_opencv_yaml(r, fit, path)      OpenCV FileStorage YAML: camera_matrix,
 //                                         distortion_coefficients, image_width, image_height
 //   export_mrcal_cameramodel(r, fit, path)  mrcal .cameramodel, LENSMODEL_OPENCV8 (k4..k6 = 0)
-// RESULT.json keys: model, intrinsics{ax..b2}, std{ax..b2} (null = held or unknown), held[],
-// R_rc (3 rows), t_rc_mm [x,y,z] or null, t_rc_std_mm, points[{id, direction, distance_m,
-// distance_std_m}], rms_px{u,v}, angular_rms_arcsec, predicted_angular_error_arcsec,
-// n_observations, n_rejected, warnings[], correlation{names, matrix}, camera{width, height,
-// pixel_pitch_um, focal_mm}, solver{iterations, final_cost, converged, seconds}, residuals[{point,
-// psi_deg, phi_deg, u, v, du, dv, rejected}] (du = predicted - observed), cross_validation (or null),
-// per_point_fits [{point, distance_m, intrinsics, std}], source; chessboard (zhang) results also
-// std_covariance{ax..b2} and std_jackknife{ax..b2} (the two estimates behind std) and std_method.
+// Every RESULT.json key, with its unit: docs/result-format.md (tests/solver/result_format_test.cpp
+// fails when the writer emits a key the document does not name). A new key: add it to
+// result_to_json / result_from_json and to the document.
 #pragma once
 
 #include <Eigen/Core>
+#include <array>
+#include <cstdint>
 #include <filesystem>
 #include <optional>
 #include <string>
@@ -90,8 +89,32 @@ struct SolverStats {
   double seconds = 0;
 };
 
+// One file the calibration read: `role` is "observations", "journal", "image", "plan", ...
+struct InputFile {
+  std::string role;
+  std::string path;    // as given (relative paths stay relative)
+  std::string sha256;  // lowercase hex of the file's bytes
+  uintmax_t bytes = 0;
+};
+
+// What makes a RESULT.json traceable: which goniocal wrote it, when, from what command and inputs.
+// calib::write_calibration fills the build, time and command line; callers add the inputs.
+struct Provenance {
+  std::string goniocal_version, git_commit, build_date;
+  std::string created_utc;                // ISO 8601, e.g. 2026-12-16T15:40:24Z
+  std::vector<std::string> command_line;  // argv, unquoted
+  std::vector<InputFile> inputs;
+};
+
+inline constexpr const char* kResultFormat = "goniocal-result";
+inline constexpr int kResultFormatVersion = 1;
+
 struct CalibrationResult {
   std::string model;  // "paper", "full", "zhang", ...
+  // "ok", or "failed" for a calibration kept with --keep-failed; `failure` says why.
+  std::string status = "ok";
+  std::vector<std::string> failure;
+  Provenance provenance;
   CameraSpec camera;
   model::Intrinsics intrinsics{};
   model::Intrinsics std{};         // NaN where held or unknown

@@ -4,6 +4,7 @@
 #include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <map>
 
 #include "io/error.h"
@@ -11,7 +12,7 @@
 namespace goniocal::calib {
 namespace {
 
-constexpr double kRadToArcsec = 180.0 / M_PI * 3600.0;
+using model::kRadToArcsec;
 
 // Index of each angle among the sorted distinct values (to 1e-6 degree) of that axis.
 std::vector<int> grid_indices(const std::vector<double>& angles) {
@@ -161,6 +162,67 @@ ProjectionComparison compare_by_projection(const CalibrationResult& a, const Cal
     ++out.n_samples;
   }
   out.rms_px = std::sqrt(sum / static_cast<double>(std::max<size_t>(out.n_samples, 1)));
+  return out;
+}
+
+std::vector<std::string> calibration_failures(const CalibrationResult& r) {
+  std::vector<std::string> out;
+  char text[400];
+  if (!(std::max(r.rms_u_px, r.rms_v_px) <= kFailedResidualRmsPx)) {
+    std::snprintf(text, sizeof text,
+                  "residual RMS %.3g / %.3g px (u / v) is above %.3g px, far more than any centroid or corner noise",
+                  r.rms_u_px, r.rms_v_px, kFailedResidualRmsPx);
+    out.emplace_back(text);
+  }
+  const auto& in = r.intrinsics;
+  if (r.camera.width > 0 && r.camera.height > 0 &&
+      !(in[model::u0] >= -0.5 && in[model::u0] <= r.camera.width - 0.5 && in[model::v0] >= -0.5 &&
+        in[model::v0] <= r.camera.height - 0.5)) {
+    std::snprintf(text, sizeof text, "the principal point (%.6g, %.6g) px lies outside the %dx%d image", in[model::u0],
+                  in[model::v0], r.camera.width, r.camera.height);
+    out.emplace_back(text);
+  }
+  if (r.camera.pixel_pitch_um > 0 && r.camera.focal_mm > 0) {
+    const double nominal = r.camera.focal_mm * 1000.0 / r.camera.pixel_pitch_um;
+    for (const int p : {model::ax, model::ay}) {
+      const double value = in[static_cast<size_t>(p)];
+      if (!(std::abs(value / nominal - 1) <= kFailedFocalDeviation)) {
+        std::snprintf(text, sizeof text,
+                      "%s = %.6g px is %.0f %% away from the %.6g px that a %.4g mm lens on %.4g um pixels gives (more "
+                      "than %.0f %%)",
+                      std::string(model::kIntrinsicNames[static_cast<size_t>(p)]).c_str(), value,
+                      100 * std::abs(value / nominal - 1), nominal, r.camera.focal_mm, r.camera.pixel_pitch_um,
+                      100 * kFailedFocalDeviation);
+        out.emplace_back(text);
+        break;
+      }
+    }
+  }
+  if (!r.solver.converged) out.emplace_back("the solver stopped without converging");
+  return out;
+}
+
+CalibrationResult rescaled(const CalibrationResult& r, int width, int height) {
+  if (r.camera.width <= 0 || r.camera.height <= 0 || width <= 0 || height <= 0)
+    throw Error(ErrorKind::bad_input, "cannot rescale a calibration whose image size is not known");
+  const double sx = static_cast<double>(width) / r.camera.width, sy = static_cast<double>(height) / r.camera.height;
+  CalibrationResult out = r;
+  out.camera.width = width, out.camera.height = height;
+  out.camera.pixel_pitch_um = r.camera.pixel_pitch_um / sx;
+  auto scale_parameters = [&](model::Intrinsics& in, bool offsets) {
+    in[model::ax] *= sx, in[model::ay] *= sy;
+    in[model::u0] = offsets ? (in[model::u0] + 0.5) * sx - 0.5 : in[model::u0] * sx;
+    in[model::v0] = offsets ? (in[model::v0] + 0.5) * sy - 0.5 : in[model::v0] * sy;
+  };
+  scale_parameters(out.intrinsics, true);
+  scale_parameters(out.std, false);
+  for (auto& o : out.residuals) {
+    o.u = (o.u + 0.5) * sx - 0.5, o.v = (o.v + 0.5) * sy - 0.5;
+    o.du *= sx, o.dv *= sy;
+  }
+  out.rms_u_px *= sx, out.rms_v_px *= sy;
+  out.warnings.push_back("rescaled from " + std::to_string(r.camera.width) + "x" + std::to_string(r.camera.height) +
+                         " to " + std::to_string(width) + "x" + std::to_string(height));
   return out;
 }
 

@@ -32,4 +32,19 @@ struct ProjectionComparison {
 };
 ProjectionComparison compare_by_projection(const CalibrationResult& a, const CalibrationResult& b);
 
+// When a calibration is a failure rather than a poor result: residuals far above any centroid or
+// corner noise (RMS per coordinate above kFailedResidualRmsPx, ~30x the published spot noise of
+// 0.06 px), a principal point outside the image, a focal length (ax or ay) more than
+// kFailedFocalDeviation away from the nominal focal_mm / pixel_pitch_um (when both are known), or
+// a solver that did not converge. Empty when none applies; otherwise one reason per entry.
+inline constexpr double kFailedResidualRmsPx = 2.0;
+inline constexpr double kFailedFocalDeviation = 0.2;
+std::vector<std::string> calibration_failures(const CalibrationResult& result);
+
+// The same camera described at another image size (binning, a resized image): pixel coordinates
+// scale about the image's outer edge (u' + 0.5 = s (u + 0.5)), so ax, u0 scale with the width
+// and ay, v0 with the height; the distortion terms, on normalized coordinates, stay. Residual
+// pixels scale too. Throws Error(bad_input) when either size is unknown (0).
+CalibrationResult rescaled(const CalibrationResult& result, int width, int height);
+
 }  // namespace goniocal::calib

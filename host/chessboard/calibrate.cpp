@@ -15,13 +15,15 @@
 
 #include "calib/uncertainty.h"
 #include "io/error.h"
+#include "model/angles.h"
+#include "model/opencv_model.h"
 
 namespace goniocal::chessboard {
 
 namespace {
 
-constexpr double kRadToArcsec = 180.0 / M_PI * 3600.0;
-constexpr std::size_t kMinViews = 3;
+using model::kRadToArcsec;
+constexpr std::size_t kMinViews = kMinCalibrationViews;
 constexpr std::size_t kMinCorners = 6;
 // The jackknife over views needs enough views that each left out still leaves a good solve.
 constexpr std::size_t kMinJackknifeViews = 6;
@@ -86,9 +88,9 @@ double median(std::vector<double> values) {
 cv::Matx33d camera_matrix(const model::Intrinsics& in) {
   return {in[model::ax], 0, in[model::u0], 0, in[model::ay], in[model::v0], 0, 0, 1};
 }
-// OpenCV order k1 k2 p1 p2 k3 (goniocal's p1 is OpenCV's p2).
-std::vector<double> opencv_distortion(const model::Intrinsics& in) {
-  return {in[model::k1], in[model::k2], in[model::p2], in[model::p1], in[model::k3]};
+// OpenCV's distCoeffs of goniocal's model (model/opencv_model.h swaps p1 and p2).
+model::opencv::Distortion opencv_distortion(const model::Intrinsics& in) {
+  return model::opencv::distortion_coefficients(model::opencv::from_goniocal(in));
 }
 
 Pose pose_from(const cv::Mat& rvec, const cv::Mat& tvec) {
@@ -156,15 +158,14 @@ Fit opencv_fit(const std::vector<ViewData>& views, const std::vector<bool>& use,
   }
   const cv::Matx33d km(k);
   const double* d = dist.ptr<double>();
-  auto& in = fit.intrinsics;
-  in.fill(0.0);
-  in[model::ax] = km(0, 0), in[model::ay] = km(1, 1), in[model::u0] = km(0, 2), in[model::v0] = km(1, 2);
-  in[model::k1] = d[0], in[model::k2] = d[1], in[model::p1] = d[3], in[model::p2] = d[2], in[model::k3] = d[4];
-  const double* sd = std_intrinsics.ptr<double>();  // fx fy cx cy k1 k2 p1 p2 k3 ...
-  auto& s = fit.opencv_std;
-  s.fill(NAN);
-  s[model::ax] = sd[0], s[model::ay] = sd[1], s[model::u0] = sd[2], s[model::v0] = sd[3];
-  s[model::k1] = sd[4], s[model::k2] = sd[5], s[model::p1] = sd[7], s[model::p2] = sd[6], s[model::k3] = sd[8];
+  fit.intrinsics = model::opencv::to_goniocal(
+      model::opencv::from_matrix_and_distortion(km(0, 0), km(1, 1), km(0, 2), km(1, 2), {d[0], d[1], d[2], d[3], d[4]}));
+  // stdDeviationsIntrinsics: fx fy cx cy k1 k2 p1 p2 k3 ..., the same permutation.
+  const double* sd = std_intrinsics.ptr<double>();
+  model::opencv::Params opencv_std{};
+  std::copy(sd, sd + model::opencv::kParamCount, opencv_std.begin());
+  fit.opencv_std = model::opencv::to_goniocal(opencv_std);
+  fit.opencv_std[model::b1] = fit.opencv_std[model::b2] = NAN;
   fit.held = {"b1", "b2"};
   fit.poses.assign(views.size(), Pose{});
   for (std::size_t n = 0; n < index.size(); ++n) fit.poses[index[n]] = pose_from(rvecs[n], tvecs[n]);

@@ -22,8 +22,8 @@
 // solve and re-posed under the final camera so their residuals are still reported.
 //
 // Entry point for callers (CLI, the run loop): fill CalibrationView per detected image, call
-// calibrate_zhang; write result with calib::write_result_json and the plots with
-// report::write_report (the chessboard figures are chosen from the residual ids "view:corner").
+// calibrate_zhang; write the result, its exports and its report with calib::write_calibration
+// (calib/writer.h; the report chooses the chessboard figures from the residual ids "view:corner").
 #pragma once
 
 #include <string>
@@ -71,8 +71,11 @@ struct ZhangCalibration {
   std::vector<ViewFit> views;  // the usable views, in input order
 };
 
+// Zhang's method needs at least this many views of the board.
+inline constexpr std::size_t kMinCalibrationViews = 3;
+
 // Throws Error(bad_input) naming the views for views of different sizes, Error(solve_failed)
-// with fewer than 3 usable views (naming the ones left out) or when the solve fails,
+// with fewer than kMinCalibrationViews usable views (naming the ones left out) or when the solve fails,
 // Error(usage) when the board has no square size.
 ZhangCalibration calibrate_zhang(const std::vector<CalibrationView>& views, const BoardSpec& board,
                                  const ZhangOptions& options = {});

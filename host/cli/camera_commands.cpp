@@ -47,6 +47,19 @@ void add_cameras_command(CLI::App& app, int& exit_code) {
   });
 }
 
+// Why find_spot gave no centre, in words, and what to try.
+std::string spot_failure_reason(const vision::SpotResult& r, double min_snr) {
+  if (r.flags & vision::spot_bad_frame) return "the image is not a frame this measurement can use (size or format)";
+  if (r.flags & vision::spot_multiple)
+    return std::to_string(r.candidates) + " spots above the minimum SNR: which one is the LED? (shield stray light)";
+  if (r.flags & vision::spot_truncated) return "the spot touches the image edge, so its centre would be biased";
+  char text[200];
+  std::snprintf(text, sizeof text,
+                "nothing reached the minimum SNR of %.3g (a dark, flat or white image: peak %.3g DN above the "
+                "background, noise %.3g DN): check the exposure and --min-snr", min_snr, r.peak, r.noise);
+  return text;
+}
+
 void add_spot_command(CLI::App& app, int& exit_code) {
   struct Options {
     std::vector<std::string> images;
@@ -76,6 +89,7 @@ void add_spot_command(CLI::App& app, int& exit_code) {
     options.min_snr = opts->min_snr;
     options.full_scale = opts->full_scale;
     nlohmann::json records = nlohmann::json::array();
+    std::string no_centre;  // why the last image has no centre
     for (const std::string& path : opts->images) {
       const cv::Mat image = vision::read_mono_image(path);
       if (options.full_scale > (image.depth() == CV_8U ? 255 : 65535))
@@ -93,9 +107,12 @@ void add_spot_command(CLI::App& app, int& exit_code) {
         else
           std::printf("%s: no centre:%s\n", path.c_str(), flags.c_str());
       }
+      no_centre = r.has_centre() ? "" : path + ": no spot centre: " + spot_failure_reason(r, options.min_snr);
     }
     if (opts->json && !is_stdout(opts->output)) std::printf("%s\n", records.dump(2).c_str());
     if (!opts->output.empty()) write_output(opts->output, records.dump(2) + "\n");
+    // One image without a spot is a failed measurement; over many, each record's flags say which.
+    if (opts->images.size() == 1 && !no_centre.empty()) throw Error(ErrorKind::bad_input, no_centre);
     exit_code = 0;
   });
 }

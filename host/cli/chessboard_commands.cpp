@@ -8,6 +8,7 @@
 #include <chrono>
 #include <nlohmann/json.hpp>
 
+#include "calib/writer.h"
 #include "chessboard/calibrate.h"
 #include "chessboard/detect.h"
 #include "chessboard/pattern.h"
@@ -15,7 +16,6 @@
 #include "cli/style.h"
 #include "io/atomic_file.h"
 #include "io/error.h"
-#include "report/report.h"
 
 namespace goniocal::cli {
 
@@ -222,7 +222,7 @@ void add_calibrate_command(CLI::App& parent, int& exit_code) {
     std::string output = "RESULT.json";
     std::string solver = "ceres";
     std::string report;
-    bool no_report = false, free_b = false;
+    bool no_report = false, free_b = false, keep_failed = false;
     double pixel_pitch_um = 0, focal_mm = 0;
     std::string export_opencv, export_mrcal;
     bool json = false;
@@ -242,6 +242,8 @@ void add_calibrate_command(CLI::App& parent, int& exit_code) {
                 "ceres: try b1 and b2 free (each held when the views cannot separate it from the other parameters)");
   shown_default(cmd->add_option("--report", opts->report, "directory for the plots and report.md"), "report/ beside -o");
   cmd->add_flag("--no-report", opts->no_report, "write no plots");
+  cmd->add_flag("--keep-failed", opts->keep_failed,
+                "write RESULT.json (marked failed, no exports) even when the calibration fails its checks (exit 8)");
   cmd->add_option("--pixel-pitch-um", opts->pixel_pitch_um, "pixel pitch, for RESULT.json's camera (optional)")
       ->check(positive());
   cmd->add_option("--focal-mm", opts->focal_mm, "nominal focal length, for RESULT.json's camera (optional)")
@@ -271,6 +273,13 @@ void add_calibrate_command(CLI::App& parent, int& exit_code) {
       }
       views.push_back({std::filesystem::path(path).filename().string(), image.size(), det.corners});
     }
+    if (views.size() < chessboard::kMinCalibrationViews) {
+      std::string text = "chessboard calibrate: the board was found in " + std::to_string(views.size()) + " of the " +
+                         std::to_string(opts->images.size()) + " image" + (opts->images.size() == 1 ? "" : "s") +
+                         " given; at least " + std::to_string(chessboard::kMinCalibrationViews) + " views are needed";
+      for (const std::string& s : skipped) text += "; skipped " + s;
+      throw Error(ErrorKind::solve_failed, text);
+    }
     chessboard::ZhangCalibration cal;
     try {
       cal = chessboard::calibrate_zhang(views, board, options);
@@ -281,20 +290,18 @@ void add_calibrate_command(CLI::App& parent, int& exit_code) {
     }
     calib::CalibrationResult& result = cal.result;
     for (const std::string& s : skipped) result.warnings.push_back("view skipped: " + s);
-    if (!opts->export_opencv.empty() || !opts->export_mrcal.empty()) {
-      const calib::OpenCvFit fit = calib::fit_opencv_model(result);
-      result.warnings.push_back("export: " + fit.note);
-      if (!opts->export_opencv.empty()) calib::export_opencv_yaml(result, fit, opts->export_opencv);
-      if (!opts->export_mrcal.empty()) calib::export_mrcal_cameramodel(result, fit, opts->export_mrcal);
-    }
-    calib::write_result_json(opts->output, result);
+    for (const std::string& path : opts->images) calib::add_input(result, "image", path);
+    std::filesystem::path report_dir;
+    if (!opts->no_report)
+      report_dir = opts->report.empty() ? std::filesystem::path(opts->output).parent_path() / "report" : std::filesystem::path(opts->report);
+    calib::CalibrationOutputs outputs{opts->output, opts->export_opencv, opts->export_mrcal, report_dir};
+    outputs.keep_failed = opts->keep_failed;
+    outputs.what_to_check = "the board (--board: its kind, COLSxROWS and square size), the images and, when given, "
+                            "--pixel-pitch-um and --focal-mm";
+    const calib::WrittenCalibration written = calib::write_calibration(result, outputs);
     std::string report_line;
-    if (!opts->no_report) {
-      const std::filesystem::path dir =
-          opts->report.empty() ? std::filesystem::path(opts->output).parent_path() / "report" : std::filesystem::path(opts->report);
-      const report::ReportFiles files = report::write_report(result, dir);
-      report_line = "wrote " + files.summary.string() + " (" + std::to_string(files.plots.size()) + " plots)\n";
-    }
+    if (!written.report_summary.empty())
+      report_line = "wrote " + written.report_summary.string() + " (" + std::to_string(written.report_plots) + " plots)\n";
     if (opts->json) {
       std::fputs(calib::result_to_json(result).c_str(), stdout);
     } else {

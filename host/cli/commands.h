@@ -7,11 +7,16 @@ namespace CLI {
 class App;
 }
 
+#include <string>
+
 namespace goniocal::cli {
+
+// `goniocal --version` (and `version --json`): version, git commit, build date, library versions.
+std::string version_text(bool json);
 
 // Registration functions, one per area; each lives in host/cli/<area>_commands.cpp.
 // Add yours here and call it from main.cpp.
-void add_version_command(CLI::App& app, int& exit_code);
+void add_version_command(CLI::App& app, int& exit_code);  // version, --version
 void add_rig_commands(CLI::App& app, int& exit_code);  // ports, rig (group) + rig info; before other rig users
 void add_rig_control_commands(CLI::App& app, int& exit_code);  // rig status/home/move/trigger/config/..., emulator
 void add_chessboard_commands(CLI::App& app, int& exit_code);  // pattern, chessboard detect/calibrate

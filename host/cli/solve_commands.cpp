@@ -1,13 +1,19 @@
 // `goniocal solve | simulate | report | compare`: the rotary-table calibration front end (issue 4).
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
+#include <optional>
+#include <set>
 #include <sstream>
 
+#include "acquisition/plan.h"
 #include "calib/rotary_solver.h"
 #include "calib/simulate.h"
 #include "calib/validation.h"
+#include "calib/writer.h"
 #include "cli/commands.h"
 #include "cli/style.h"
 #include "io/atomic_file.h"
@@ -71,52 +77,81 @@ void print_summary(const calib::CalibrationResult& r) {
   for (const auto& w : r.warnings) std::printf("warning: %s\n", w.c_str());
 }
 
+constexpr const char* kWhatToCheckRotary =
+    "the observations' column order (point,psi_deg,phi_deg,u,v: psi is the outer axis), that angles are degrees and "
+    "spots pixels, --image-size, --pixel-pitch-um and --focal-mm, and the plan the data came from";
+
 void add_solve(CLI::App& app, int& exit_code) {
   auto* cmd = app.add_subcommand("solve", "Calibrate from rotary-table observations (CSV or run directory)");
   struct Args {
     std::string input, output, size, model = "paper", export_opencv, export_mrcal;
     double pitch = 0, focal = 0;
     std::vector<std::string> distances;
-    bool robust = false, cross_validate = false, json = false, hold_b1 = false;
+    bool robust = false, cross_validate = false, json = false, hold_b1 = false, keep_failed = false;
   };
   auto args = std::make_shared<Args>();
   cmd->add_option("observations", args->input, "observations CSV (point,psi_deg,phi_deg,u,v) or a run directory")->required();
   cmd->add_option("-o,--output", args->output, "RESULT.json to write")->required();
-  cmd->add_option("--image-size", args->size, "WxH in pixels")->required();
-  cmd->add_option("--pixel-pitch-um", args->pitch, "pixel pitch in micrometres")->required()->check(positive());
-  cmd->add_option("--focal-mm", args->focal, "nominal lens focal length in mm (initial value)")->required()->check(positive());
-  cmd->add_option("--distance", args->distances, "ID=METRES[+-SIGMA]: measured distance of a reference point");
-  cmd->add_option("--model", args->model, "paper (t_RC = 0, unit directions) or full (distances, t_RC)")
-      ->capture_default_str()
-      ->check(CLI::IsMember({"paper", "full"}));
+  // A run directory's plan.json gives the camera and the distances; these flags override it.
+  auto* size = cmd->add_option("--image-size", args->size, "WxH in pixels; a run directory's plan.json gives it when not set");
+  auto* pitch = cmd->add_option("--pixel-pitch-um", args->pitch, "pixel pitch in micrometres; the plan's when not set")->check(positive());
+  auto* focal = cmd->add_option("--focal-mm", args->focal, "nominal lens focal length in mm, the initial value; the plan's when not set")
+                    ->check(positive());
+  cmd->add_option("--distance", args->distances,
+                  "ID=METRES[+-SIGMA]: measured distance of a reference point; the plan's passes when not set");
+  auto* model_option = cmd->add_option("--model", args->model,
+                                "paper (t_RC = 0, unit directions) or full (distances, t_RC); full when not set for a run "
+                                "directory whose plan has two or more distances, else paper")
+                    ->check(CLI::IsMember({"paper", "full"}));
   cmd->add_flag("--robust", args->robust, "reject outliers (Cauchy pass, then iterative k-sigma)");
   cmd->add_flag("--hold-b1", args->hold_b1, "hold b1 at 0 without testing whether the data separate it from ax");
   cmd->add_flag("--cross-validate", args->cross_validate, "add the four-interleaved-subset table and held-out check");
+  cmd->add_flag("--keep-failed", args->keep_failed,
+                "write RESULT.json (marked failed, no exports) even when the calibration fails its checks (exit 8)");
   cmd->add_option("--export-opencv", args->export_opencv, "also write an OpenCV FileStorage YAML");
   cmd->add_option("--export-mrcal", args->export_mrcal, "also write a mrcal .cameramodel");
   cmd->add_flag("--json", args->json, "print RESULT.json to stdout instead of a summary");
-  examples(cmd, {"goniocal solve obs.csv --image-size 2048x2048 --pixel-pitch-um 5.5 --focal-mm 25 -o RESULT.json",
-                 "goniocal solve night1 --image-size 2048x2048 --pixel-pitch-um 5.5 --focal-mm 25 --model full "
-                 "--distance near=2.5 --distance far=5 -o night1/RESULT.json --export-opencv camera.yaml"});
-  cmd->callback([args, &exit_code] {
+  examples(cmd, {"goniocal solve night1 -o night1/RESULT.json --export-opencv camera.yaml",
+                 "goniocal solve obs.csv --image-size 2048x2048 --pixel-pitch-um 5.5 --focal-mm 25 -o RESULT.json",
+                 "goniocal solve obs.csv --image-size 2048x2048 --pixel-pitch-um 5.5 --focal-mm 25 --model full "
+                 "--distance near=2.5 --distance far=5 -o RESULT.json"});
+  cmd->callback([args, size, pitch, focal, model_option, &exit_code] {
     refuse_stdout(args->output, "-o", "solve writes RESULT.json with its exports beside it (--json prints it too)");
+    const std::filesystem::path plan_file = std::filesystem::path(args->input) / "plan.json";
+    std::optional<acquisition::Plan> plan;
+    if (std::filesystem::is_directory(args->input) && std::filesystem::exists(plan_file))
+      plan = acquisition::load_plan(plan_file.string());
+    auto needed = [&](const char* flag) {
+      return Error(ErrorKind::usage, std::string(flag) + " is required (or a run directory whose plan.json gives it)");
+    };
+    if (!plan && size->count() == 0) throw needed("--image-size");
+    if (!plan && pitch->count() == 0) throw needed("--pixel-pitch-um");
+    if (!plan && focal->count() == 0) throw needed("--focal-mm");
+    if (plan && size->count() == 0) args->size = std::to_string(plan->image_width) + "x" + std::to_string(plan->image_height);
+    if (plan && pitch->count() == 0) args->pitch = plan->pixel_pitch_um;
+    if (plan && focal->count() == 0) args->focal = plan->focal_mm;
     const calib::CameraSpec camera = parse_camera(args->size, args->pitch, args->focal);
     calib::SolveOptions options;
-    options.model = args->model == "full" ? calib::ModelKind::full : calib::ModelKind::paper;
     for (const auto& d : args->distances) options.distances.push_back(calib::parse_distance_prior(d));
+    std::set<double> plan_distances;
+    for (const auto& p : plan ? plan->passes : std::vector<acquisition::Pass>{}) plan_distances.insert(p.distance_m);
+    const bool full = model_option->count() > 0 ? args->model == "full" : plan_distances.size() >= 2;
+    options.model = full ? calib::ModelKind::full : calib::ModelKind::paper;
+    if (full && plan && args->distances.empty()) {
+      for (const auto& p : plan->passes) options.distances.push_back({p.point_id, p.distance_m, std::max(p.distance_sigma_m, 1e-6)});
+    }
     options.robust = args->robust;
     options.allow_b1 = !args->hold_b1;
     const calib::ObservationSet set = calib::read_observations(args->input);
     calib::CalibrationResult result = calib::solve_rotary(set, camera, options);
     if (args->cross_validate) result.cross_validation = calib::cross_validate(set, camera, options);
     result.per_point_fits = calib::per_point_paper_fits(set, camera, options);
-    if (!args->export_opencv.empty() || !args->export_mrcal.empty()) {
-      const calib::OpenCvFit fit = calib::fit_opencv_model(result);
-      result.warnings.push_back("export: " + fit.note);
-      if (!args->export_opencv.empty()) calib::export_opencv_yaml(result, fit, args->export_opencv);
-      if (!args->export_mrcal.empty()) calib::export_mrcal_cameramodel(result, fit, args->export_mrcal);
-    }
-    calib::write_result_json(args->output, result);
+    calib::add_input(result, "observations", set.source);
+    if (plan) calib::add_input(result, "plan", plan_file);
+    calib::CalibrationOutputs outputs{args->output, args->export_opencv, args->export_mrcal, {}};
+    outputs.keep_failed = args->keep_failed;
+    outputs.what_to_check = kWhatToCheckRotary;
+    calib::write_calibration(result, outputs);
     if (args->json) std::cout << calib::result_to_json(result);
     else print_summary(result);
     exit_code = 0;
@@ -220,7 +255,11 @@ void add_simulate(CLI::App& app, int& exit_code) {
     const calib::Simulation sim = calib::simulate(config);
     bar.reset();
     write_output(args->output, calib::observations_to_csv(sim.observations));
-    if (!args->truth.empty()) calib::write_result_json(args->truth, sim.truth);
+    if (!args->truth.empty()) {
+      calib::CalibrationResult truth = sim.truth;
+      calib::stamp_provenance(truth);
+      calib::write_result_json(args->truth, truth);
+    }
     // The summary is a note beside the data: on stderr when the data go to stdout.
     if (is_stdout(args->output))
       io::info("%zu observations written to stdout (%zu spots outside the image dropped)", sim.observations.size(),
@@ -257,14 +296,28 @@ void add_report(CLI::App& app, int& exit_code) {
 void add_compare(CLI::App& app, int& exit_code) {
   auto* cmd = app.add_subcommand("compare", "Compare two calibrations by their projections after the best rotation");
   auto a = std::make_shared<std::string>(), b = std::make_shared<std::string>();
-  auto json = std::make_shared<bool>(false);
+  auto json = std::make_shared<bool>(false), rescale = std::make_shared<bool>(false);
   cmd->add_option("a", *a, "RESULT.json (its field is sampled)")->required();
   cmd->add_option("b", *b, "RESULT.json")->required();
+  cmd->add_flag("--rescale", *rescale, "compare calibrations of different image sizes, b scaled to a's (binning, resizing)");
   cmd->add_flag("--json", *json, "print JSON");
   examples(cmd, {"goniocal compare night1/RESULT.json night2/RESULT.json",
-                 "goniocal compare RESULT.json truth.json --json"});
-  cmd->callback([a, b, json, &exit_code] {
-    const auto c = calib::compare_by_projection(calib::read_result_json(*a), calib::read_result_json(*b));
+                 "goniocal compare RESULT.json truth.json --json",
+                 "goniocal compare binned.json full.json --rescale"});
+  cmd->callback([a, b, json, rescale, &exit_code] {
+    const calib::CalibrationResult ra = calib::read_result_json(*a);
+    calib::CalibrationResult rb = calib::read_result_json(*b);
+    const auto size = [](const calib::CalibrationResult& r) {
+      return std::to_string(r.camera.width) + "x" + std::to_string(r.camera.height);
+    };
+    if (ra.camera.width != rb.camera.width || ra.camera.height != rb.camera.height) {
+      if (!*rescale)
+        throw Error(ErrorKind::bad_input, *a + " is a calibration of a " + size(ra) + " image, " + *b + " of a " + size(rb) +
+                                              " image: their pixels are not comparable (--rescale compares them scaled "
+                                              "to the same size, for a binned or resized sensor)");
+      rb = calib::rescaled(rb, ra.camera.width, ra.camera.height);
+    }
+    const auto c = calib::compare_by_projection(ra, rb);
     if (*json)
       std::printf("{\"n_samples\": %zu, \"rms_px\": %.6g, \"max_px\": %.6g, \"rotation_arcsec\": %.6g}\n", c.n_samples,
                   c.rms_px, c.max_px, c.rotation_arcsec);

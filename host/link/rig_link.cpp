@@ -31,7 +31,8 @@ bool is_query(uint8_t type) {
 
 ErrorKind kind_for_status(uint8_t status) {
   switch (status) {
-    case GP_STATUS_FAULT_ACTIVE: return ErrorKind::rig_fault;
+    case GP_STATUS_FAULT_ACTIVE:
+    case GP_STATUS_NOT_HOMED: return ErrorKind::rig_fault;  // a rig condition a person resolves, not bad data
     case GP_STATUS_UNKNOWN_MESSAGE:
     case GP_STATUS_NOT_SUPPORTED: return ErrorKind::incompatible;
     case GP_STATUS_INTERNAL: return ErrorKind::internal;

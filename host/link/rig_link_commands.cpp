@@ -17,8 +17,9 @@ Body typed(RigLink& rig, uint8_t type, const gp_layout* request_layout, const vo
     if (reply.bad_field != 0 && request_layout != nullptr && reply.bad_field <= request_layout->field_count) {
       field = " (field '" + std::string(request_layout->fields[reply.bad_field - 1].name) + "')";
     }
+    const std::string hint = reply.status == GP_STATUS_NOT_HOMED ? ": home first (goniocal rig home --port " + rig.port() + ")" : "";
     throw CommandRefused(type, reply.status, reply.bad_field,
-                         "the rig at " + rig.port() + " refused " + name + ": " + gp_status_name(reply.status) + field);
+                         "the rig at " + rig.port() + " refused " + name + ": " + gp_status_name(reply.status) + field + hint);
   }
   Body body{};
   if (reply_layout != nullptr &&

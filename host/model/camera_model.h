@@ -18,14 +18,20 @@
 //   distort<T>(intr, xn, yn, &xd, &yd)            normalized -> distorted normalized
 //   project<T>(intr, p_camera, uv) -> bool         camera frame -> pixel (false behind camera)
 //   table_rotation<T>(psi_rad, phi_rad) -> Matrix3  R_i
+//   table_to_camera<T>(R_RC, psi, phi, p_R0[, t_RC])  p_C = R_RC R_i p_R0 + t_RC (R_RC: matrix or quaternion)
+//   rotation_xyz_deg(angles)                       Rz(z) Ry(y) Rx(x) from degrees (simulated poses)
 //   unproject(intr, u, v, &ray) -> bool            pixel -> unit ray (iterative inverse)
+// OpenCV's model, for the exports and the renderer: model/opencv_model.h; angle units: model/angles.h.
 #pragma once
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <array>
 #include <cmath>
 #include <optional>
 #include <string_view>
+
+#include "model/angles.h"
 
 namespace goniocal::model {
 
@@ -89,6 +95,31 @@ Eigen::Matrix<T, 3, 3> table_rotation(const T& psi, const T& phi) {
   ry << cf, T(0), -sf, T(0), T(1), T(0), sf, T(0), cf;
   rx << T(1), T(0), T(0), T(0), cp, sp, T(0), -sp, cp;
   return ry * rx;
+}
+
+// p_C = R_RC R_i p_R0: a point given in the table frame at zero, seen by the camera with the table
+// at (psi, phi) radians. `r_rc` is R_RC as a 3x3 matrix or an Eigen quaternion (the solver's).
+template <typename T, typename Rotation>
+Eigen::Matrix<T, 3, 1> table_to_camera(const Rotation& r_rc, const T& psi, const T& phi,
+                                       const Eigen::Matrix<T, 3, 1>& p_r0) {
+  return r_rc * (table_rotation<T>(psi, phi) * p_r0);
+}
+// ... + t_RC, the table's rotation centre in camera coordinates (the full model).
+template <typename T, typename Rotation>
+Eigen::Matrix<T, 3, 1> table_to_camera(const Rotation& r_rc, const T& psi, const T& phi,
+                                       const Eigen::Matrix<T, 3, 1>& p_r0, const Eigen::Matrix<T, 3, 1>& t_rc) {
+  Eigen::Matrix<T, 3, 1> p = table_to_camera<T>(r_rc, psi, phi, p_r0);
+  p += t_rc;
+  return p;
+}
+
+// Rz(z) Ry(y) Rx(x) of the angles in degrees (right-handed, active): how simulations and the
+// emulator state R_RC and a board's orientation.
+inline Eigen::Matrix3d rotation_xyz_deg(const Eigen::Vector3d& angles_deg) {
+  return (Eigen::AngleAxisd(angles_deg.z() * kDegToRad, Eigen::Vector3d::UnitZ()) *
+          Eigen::AngleAxisd(angles_deg.y() * kDegToRad, Eigen::Vector3d::UnitY()) *
+          Eigen::AngleAxisd(angles_deg.x() * kDegToRad, Eigen::Vector3d::UnitX()))
+      .toRotationMatrix();
 }
 
 // Pixel -> unit ray in the camera frame, by Gauss-Newton on the distortion (the forward model is

@@ -165,8 +165,11 @@ std::string summary_markdown(const CalibrationResult& r, const std::vector<std::
                              const std::vector<ViewSummary>& views) {
   std::ostringstream md;
   md << "# Calibration report\n\n";
-  md << "Source: `" << r.source << "`; model **" << r.model << "**; camera " << r.camera.width << "x" << r.camera.height
-     << ", " << r.camera.pixel_pitch_um << " um pixels, " << r.camera.focal_mm << " mm lens.\n\n";
+  md << "Source: `" << r.source << "`; model **" << r.model << "**; camera " << r.camera.width << "x" << r.camera.height;
+  // Pitch and lens only when given (a chessboard calibration does not need them).
+  if (r.camera.pixel_pitch_um > 0) md << ", " << r.camera.pixel_pitch_um << " um pixels";
+  if (r.camera.focal_mm > 0) md << ", " << r.camera.focal_mm << " mm lens";
+  md << ".\n\n";
   md << "Residual RMS: u " << format_number(r.rms_u_px, 3) << " px, v " << format_number(r.rms_v_px, 3) << " px ("
      << format_number(r.angular_rms_arcsec, 3) << " arcsec per coordinate); predicted angular error of a measured direction "
      << format_number(r.predicted_angular_error_arcsec, 3) << " arcsec. Observations: " << r.n_observations << ", rejected "

@@ -124,6 +124,19 @@ TEST_F(Cli, CalibrateWritesTheSolverResultKeys) {
   for (const char* plot : {"coverage.png", "residuals_image.png", "view_rms.png", "distortion.png", "uncertainty.png", "report.md"})
     EXPECT_TRUE(fs::exists(dir / "report" / plot)) << plot;
   EXPECT_FALSE(fs::exists(dir / "report" / "residuals_table.png"));
+  // Given no pixel pitch or lens, the report does not invent them.
+  std::ifstream md_file(dir / "report" / "report.md");
+  const std::string md((std::istreambuf_iterator<char>(md_file)), std::istreambuf_iterator<char>());
+  EXPECT_NE(md.find("camera 800x600."), std::string::npos) << md.substr(0, 300);
+  EXPECT_EQ(md.find(" um pixels"), std::string::npos);
+  EXPECT_EQ(md.find(" mm lens"), std::string::npos);
+  // Traceable: every image the calibration read, by hash, and the command that made it.
+  EXPECT_EQ(j["format"], "goniocal-result");
+  ASSERT_EQ(j["inputs"].size(), 6u);
+  EXPECT_EQ(j["inputs"][0]["role"], "image");
+  EXPECT_EQ(j["inputs"][0]["path"], (dir / "view0.png").string());
+  EXPECT_EQ(j["inputs"][0]["sha256"].get<std::string>().size(), 64u);
+  EXPECT_EQ(j["command_line"][1], "chessboard");
   // OpenCV's solve on the same views, compared with one command.
   fs::path opencv = dir / "OPENCV.json";
   r = goniocal("chessboard calibrate" + files + " --solver opencv --no-report -o " + opencv.string());
@@ -177,9 +190,11 @@ TEST_F(Cli, CalibrateErrorsNameTheFiles) {
                              " 2>&1 >/dev/null");
   EXPECT_EQ(r.code, 3);
   EXPECT_NE(r.out.find("notes.png"), std::string::npos) << r.out;
-  r = goniocal("chessboard calibrate " + (dir / "blank.png").string() + " -o " + (dir / "x.json").string() + " 2>&1 >/dev/null");
+  r = goniocal("chessboard calibrate " + (dir / "blank.png").string() + " " + (dir / "blank.png").string() + " -o " +
+               (dir / "x.json").string() + " 2>&1 >/dev/null");
   EXPECT_EQ(r.code, 8);
-  EXPECT_NE(r.out.find("0 usable views of 0"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("the board was found in 0 of the 2 images given; at least 3 views are needed"), std::string::npos)
+      << r.out;
   EXPECT_NE(r.out.find("skipped " + (dir / "blank.png").string() + ": no board"), std::string::npos) << r.out;
   r = goniocal("chessboard calibrate " + (dir / "blank.png").string() + " --solver lm -o " + (dir / "x.json").string());
   EXPECT_EQ(r.code, 2);

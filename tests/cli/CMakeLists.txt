@@ -7,7 +7,7 @@ target_link_libraries(goniocal_serialport_shim PRIVATE ${CMAKE_DL_LIBS})
 target_compile_options(goniocal_serialport_shim PRIVATE -fno-sanitize=all)
 target_link_options(goniocal_serialport_shim PRIVATE -fno-sanitize=all)
 
-foreach(case ports info info_via_symlink_lossy info_tcp usage unknown_port port_in_use garbage silent incompatible
+foreach(case ports info info_via_symlink_lossy info_tcp move_not_homed usage unknown_port port_in_use garbage silent incompatible
              serial_port_lossy serial_port_parity_on_pty run_devices_first)
   goniocal_add_script_test(rig_${case} cli
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/rig_cli_test.sh $<TARGET_FILE:goniocal> $<TARGET_FILE:goniocal_loopback_peer>
@@ -31,3 +31,8 @@ foreach(case usage typo errors verbosity help inputs simulate_limit stdout quiet
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/command_line_test.sh $<TARGET_FILE:goniocal> ${case}
     TIMEOUT 120)
 endforeach()
+
+# `goniocal --version [--json]`: version, git commit, build date, library versions.
+goniocal_add_script_test(version cli
+  COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/version_test.sh $<TARGET_FILE:goniocal> ${PROJECT_SOURCE_DIR}
+  TIMEOUT 30)

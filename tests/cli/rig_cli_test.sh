@@ -71,6 +71,11 @@ case "$case_name" in
     expect 0 '"board": "loopback-peer"' "$goniocal" rig info --port "$pty" --json
     expect 0 'board +loopback-peer' "$goniocal" rig info --port "$pty"
     ;;
+  move_not_homed)
+    # Refused because the table is not homed: a rig condition (exit 7), and what to do about it.
+    start_peer
+    expect 7 "refused MOVE: not homed.*home first \(goniocal rig home --port $pty\)" "$goniocal" rig move --port "$pty" --psi 1
+    ;;
   usage)
     expect 0 'info' "$goniocal" rig --help
     expect 0 '--port' "$goniocal" rig info --help

@@ -65,8 +65,9 @@ def main():
         check(pty is not None, "the emulator prints its pty")
         port = ["--port", pty]
 
-        p = run("rig", "move", *port, "--psi", "1", expect=3)
-        check("not homed" in p.stderr.lower(), f"move before home names the reason: {p.stderr.strip()}")
+        p = run("rig", "move", *port, "--psi", "1", expect=7)  # a rig condition, not bad data
+        check("not homed" in p.stderr.lower() and "home first" in p.stderr,
+              f"move before home names the reason and what to do: {p.stderr.strip()}")
 
         homed = json.loads(run("rig", "home", *port, "--json").stdout)
         check(homed["homed"] == ["psi", "phi"], "home --json lists both axes")
@@ -118,7 +119,7 @@ def main():
         run("rig", "clear-fault", *port, expect=7)
         check(control(ctl, "estop off") == "ok", "release estop")
         run("rig", "clear-fault", *port)
-        run("rig", "move", *port, "--psi", "2", expect=3)  # the E-stop cost the home position
+        run("rig", "move", *port, "--psi", "2", expect=7)  # the E-stop cost the home position
         run("rig", "home", *port, "--axis", "both")
         run("rig", "status", *port)
     finally:

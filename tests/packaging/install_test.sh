@@ -26,7 +26,7 @@ case "$case_name" in
     done
     outside=$(grep -E '^-- (Installing|Up-to-date): ' "$work/install.log" | grep -v -- " $prefix/" || true)
     [[ -z "$outside" ]] || fail "installed outside the prefix: $outside"
-    [[ "$("$goniocal" --version)" == "$version" ]] || fail "installed goniocal --version: $("$goniocal" --version)"
+    [[ "$("$goniocal" --version | head -n 1)" == "goniocal $version" ]] || fail "installed goniocal --version: $("$goniocal" --version)"
     "$prefix/bin/goniocal-emulator" --help 2>&1 | grep -q "^usage: goniocal-emulator" || fail "goniocal-emulator --help"
     # The firmware's version record beside the image says what the image says.
     python3 - "$prefix/share/goniocal/firmware" "$version" <<'PY' || fail "the firmware's record JSON"

@@ -42,6 +42,19 @@ assert any('b1' in w for w in r['warnings'])
 "
 $PY "$SRC/tests/solver/check_exports.py" "$T/result.json" "$T/camera.yaml" "$T/camera.cameramodel"
 
+# Traceable: the maker, the command and the input's SHA-256 as sha256sum computes it.
+SUM=$(sha256sum "$T/obs.csv" | cut -d' ' -f1)
+$PY -c "
+import json, re
+r = json.load(open('$T/result.json'))
+assert r['format'] == 'goniocal-result' and r['format_version'] == 1, r['format']
+assert re.fullmatch('[0-9a-f]{40}(-dirty)?|unknown', r['goniocal_version']['git_commit']), r['goniocal_version']
+assert re.fullmatch(r'\d{4}-\d\d-\d\dT\d\d:\d\d:\d\dZ', r['created_utc']), r['created_utc']
+assert r['command_line'][1:3] == ['solve', '$T/obs.csv'], r['command_line']
+assert r['inputs'] == [{'role': 'observations', 'path': '$T/obs.csv', 'sha256': '$SUM', 'bytes': $(wc -c <"$T/obs.csv")}], r['inputs']
+assert r['status'] == 'ok' and r['failure'] == []
+"
+
 "$G" report "$T/result.json" --dir "$T/report"
 for f in report.md spots.png residuals_image.png residuals_table.png distortion.png uncertainty.png; do
   test -s "$T/report/$f" || { echo "FAIL: report lacks $f"; exit 1; }
@@ -65,6 +78,30 @@ assert len(r['per_point_fits']) == 3
 "$G" report "$T/full.json" --dir "$T/full_report" >/dev/null
 test -s "$T/full_report/focal_vs_distance.png"
 
+# A run directory: the camera and the distances come from its plan.json, flags override them.
+mkdir "$T/run3"
+cp "$T/multi.csv" "$T/run3/observations.csv"
+cat >"$T/run3/plan.json" <<'PLAN'
+{"image_width": 2048, "image_height": 2048, "pixel_pitch_um": 5.5, "focal_mm": 25,
+ "passes": [{"point": "P1", "distance_m": 2.5, "distance_sigma_m": 0.005},
+            {"point": "P2", "distance_m": 3.75, "distance_sigma_m": 0.005},
+            {"point": "P3", "distance_m": 5.0, "distance_sigma_m": 0.005}]}
+PLAN
+"$G" solve "$T/run3" -o "$T/run3.json" >/dev/null
+$PY -c "
+import json
+r = json.load(open('$T/run3.json'))
+assert r['model'] == 'full' and r['camera'] == {'width': 2048, 'height': 2048, 'pixel_pitch_um': 5.5, 'focal_mm': 25}, r['camera']
+assert abs(r['t_rc_mm'][2] - 5) < 4 * r['t_rc_std_mm'][2], r['t_rc_mm']
+assert [i['role'] for i in r['inputs']] == ['observations', 'plan'], r['inputs']
+"
+"$G" solve "$T/run3" --model paper -o "$T/run3_paper.json" >/dev/null
+$PY -c "import json; assert json.load(open('$T/run3_paper.json'))['model'] == 'paper'"
+expect_exit 8 "$G" solve "$T/run3" --focal-mm 35 -o "$T/run3_35.json"
+grep -q "35 mm lens" "$T/out.txt"
+expect_exit 2 "$G" solve "$T/obs.csv" -o "$T/bad.json"
+grep -q -- "--image-size is required (or a run directory whose plan.json gives it)" "$T/out.txt"
+
 # Bad input: exit code, message naming the place, no result written.
 printf 'point,psi_deg,phi_deg,u,v\nL1,0,0,nan,3\n' >"$T/bad.csv"
 expect_exit 3 "$G" solve "$T/bad.csv" $CAM -o "$T/bad.json"
@@ -80,4 +117,24 @@ expect_exit 2 "$G" solve "$T/obs.csv" $CAM --distance L1=far -o "$T/bad.json"
 expect_exit 2 "$G" solve "$T/obs.csv" --image-size 2048 --pixel-pitch-um 5.5 --focal-mm 25 -o "$T/bad.json"
 expect_exit 3 "$G" solve "$T/missing.csv" $CAM -o "$T/bad.json"
 test ! -e "$T/bad.json"
+# Swapped psi/phi columns (an easy mistake) do not fit: a failed calibration, exit 8, saying why and
+# what to check, and no RESULT.json unless --keep-failed asks for one (then marked failed).
+awk -F, 'NR == 1 { print; next } { print $1 "," $3 "," $2 "," $4 "," $5 }' "$T/obs.csv" >"$T/swapped.csv"
+expect_exit 8 "$G" solve "$T/swapped.csv" $CAM -o "$T/swapped.json" --export-opencv "$T/swapped.yaml"
+grep -q "the calibration failed: residual RMS .* is above 2 px" "$T/out.txt" || { cat "$T/out.txt"; exit 1; }
+grep -q "column order (point,psi_deg,phi_deg,u,v" "$T/out.txt"
+test ! -e "$T/swapped.json"
+test ! -e "$T/swapped.yaml"
+expect_exit 8 "$G" solve "$T/swapped.csv" $CAM -o "$T/swapped.json" --keep-failed
+$PY -c "
+import json
+r = json.load(open('$T/swapped.json'))
+assert r['status'] == 'failed' and any('residual RMS' in f for f in r['failure']), r['failure']
+"
+
+# Calibrations of different image sizes are not compared pixel for pixel unless told to rescale.
+"$G" simulate -o "$T/small.csv" --truth "$T/small.json" --image-size 640x480 --focal-mm 8 --grid -6:6:2 >/dev/null
+expect_exit 3 "$G" compare "$T/small.json" "$T/truth.json"
+grep -q "small.json is a calibration of a 640x480 image, .*truth.json of a 2048x2048 image" "$T/out.txt"
+"$G" compare "$T/small.json" "$T/truth.json" --rescale --json >"$T/rescaled.json"
 echo "cli_test: all passed"

@@ -110,6 +110,28 @@ TEST_F(SpotCli, UnreadableFilesAreBadInputNamingTheFile) {
   EXPECT_EQ(run_goniocal("spot").exit_code, 2);
 }
 
+TEST_F(SpotCli, OneImageWithoutASpotIsAFailureThatSaysWhy) {
+  const std::string dark = write("dark.png", 8, {});
+  const std::string out = (dir_ / "dark.json").string();
+  CommandRun run = run_goniocal("spot --json -o " + out + " " + dark);
+  EXPECT_EQ(run.exit_code, 3) << run.out;
+  EXPECT_NE(run.out.find("dark.png: no spot centre: nothing reached the minimum SNR of 10"), std::string::npos) << run.out;
+  std::ifstream in(out);  // the record is still written: its flags are the detail
+  EXPECT_EQ(nlohmann::json::parse(in)[0]["flags"], nlohmann::json({"no_spot"}));
+  const std::string tiny = (dir_ / "tiny.png").string();
+  goniocal::imageio::write_image(tiny, cv::Mat(1, 1, CV_8U, cv::Scalar(0)));
+  run = run_goniocal("spot " + tiny);
+  EXPECT_EQ(run.exit_code, 3) << run.out;
+  EXPECT_NE(run.out.find("tiny.png: no spot centre"), std::string::npos) << run.out;
+  const std::string two = write("two.png", 8, {gaussian(30, 30, 150), gaussian(90, 60, 150)});
+  run = run_goniocal("spot " + two);
+  EXPECT_EQ(run.exit_code, 3) << run.out;
+  EXPECT_NE(run.out.find("2 spots above the minimum SNR"), std::string::npos) << run.out;
+  // Over several images a missing spot is one record's flag, not a failure of the command.
+  const std::string spot = write("spot.png", 8, {gaussian(50.3, 40.6, 150)});
+  EXPECT_EQ(run_goniocal("spot " + dark + " " + spot).exit_code, 0);
+}
+
 TEST_F(SpotCli, EstimatorAndOutputFile) {
   const std::string png = write("a.png", 8, {gaussian(60.25, 45.75, 150)});
   const std::string out = (dir_ / "spots.json").string();
