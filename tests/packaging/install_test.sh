@@ -46,8 +46,9 @@ PY
     while IFS=$'\t' read -r command description; do
       page="$prefix/share/man/man1/${command// /-}.1.gz"
       [[ -f "$page" ]] || fail "no manual page for '$command': $page"
-      MANWIDTH=200 man -l "$page" > "$work/page" 2>/dev/null || fail "man -l $page failed"
-      grep -q "^NAME" "$work/page" || fail "$page has no NAME"
+      # The page's roff with its escapes undone (one man -l below renders a page whole).
+      zcat "$page" | sed 's/\\-/-/g; s/\\e/\\/g; s/\\(aq/'"'"'/g' > "$work/page" || fail "$page does not decompress"
+      grep -q '^\.SH NAME' "$work/page" && grep -q '^\.SH EXAMPLES' "$work/page" || fail "$page has no NAME or EXAMPLES"
       grep -qF -- "${description:0:40}" "$work/page" || fail "$page lacks its description '$description'"
       # shellcheck disable=SC2086
       "$goniocal" ${command#goniocal} --help > "$work/help"
@@ -55,7 +56,9 @@ PY
         grep -qF -- "$example" "$work/page" || fail "$page lacks the example '$example'"
       done
     done < "$work/commands"
-    grep -q -- "--image-size" <(man -l "$prefix/share/man/man1/goniocal-solve.1.gz" 2>/dev/null) || fail "goniocal-solve(1) lacks --image-size"
+    MANWIDTH=200 man -l "$prefix/share/man/man1/goniocal-solve.1.gz" > "$work/solve" 2>/dev/null || fail "man -l goniocal-solve"
+    grep -q "^NAME" "$work/solve" && grep -q -- "--image-size" "$work/solve" && grep -q "^EXAMPLES" "$work/solve" \
+      || fail "goniocal-solve(1) as man shows it: $(head -20 "$work/solve")"
     for program in goniocal-emulator goniocal-rig-emulator; do
       MANWIDTH=200 man -l "$prefix/share/man/man1/$program.1.gz" 2>/dev/null | grep -q "usage: $program \[--plant FILE\]" \
         || fail "$program(1) lacks its usage"
@@ -64,39 +67,50 @@ PY
   completion)  # the installed script completes commands, subcommands, flags and flag values
     script="$prefix/share/bash-completion/completions/goniocal"
     bash -n "$script" || fail "the completion script does not parse"
+    # One bash for every query (a line of words; a trailing space completes an empty word): each
+    # answer is the sorted completions on one line.
     cat > "$work/complete.sh" <<'SH'
-source "$1"; shift
-COMP_WORDS=("$@"); COMP_CWORD=$((${#COMP_WORDS[@]} - 1)); _goniocal
-printf '%s\n' "${COMPREPLY[@]}"
+source "$1"
+while IFS= read -r line; do
+  read -r -a COMP_WORDS <<< "$line"
+  [[ "$line" == *" " ]] && COMP_WORDS+=("")
+  COMP_CWORD=$((${#COMP_WORDS[@]} - 1))
+  _goniocal
+  printf '%s\n' "${COMPREPLY[@]}" | grep -v '^$' | sort | tr '\n' ' ' | sed 's/ $//'
+  echo
+done
 SH
-    complete_words() { bash "$work/complete.sh" "$script" "$@" | sort | tr '\n' ' ' | sed 's/ $//'; }
-    expect() {
-      local want="$1"; shift
-      local got; got=$(complete_words "$@")
-      [[ "$got" == "$want" ]] || fail "completing '$*': '$got', wanted '$want'"
-    }
-    expect "simulate solve spot" goniocal s
-    expect "solve" goniocal sol
-    expect "full paper" goniocal solve --model ""
-    expect "full" goniocal -v solve --image-size 2048x2048 --model f
-    expect "lines" goniocal flash --entry=l
-    expect "--psi" goniocal rig move --port /dev/ttyUSB0 --ps
-    expect "--quiet" goniocal run --qu
+    : > "$work/queries"; : > "$work/wanted"
+    # query WORDS WANTED MODE: MODE exact (the answer is WANTED) or has (it holds every word of WANTED)
+    query() { printf '%s\n' "$1" >> "$work/queries"; printf '%s\t%s\n' "$3" "$2" >> "$work/wanted"; }
+    query "goniocal s" "simulate solve spot" exact
+    query "goniocal sol" "solve" exact
+    query "goniocal solve --model " "full paper" exact
+    query "goniocal -v solve --image-size 2048x2048 --model f" "full" exact
+    query "goniocal flash --entry=l" "lines" exact
+    query "goniocal rig move --port /dev/ttyUSB0 --ps" "--psi" exact
+    query "goniocal run --qu" "--quiet" exact
     # Every command's subcommands and flags, as its --help lists them.
     "$goniocal" completion --commands | cut -f1 > "$work/commands"
     while read -r command; do
       # shellcheck disable=SC2086
       "$goniocal" ${command#goniocal} --help > "$work/help"
-      subs=$(awk '/^Subcommands:/ {s = 1; next} s && /^  [a-z]/ {print $1} s && /^$/ {s = 0}' "$work/help" | sort | tr '\n' ' ' | sed 's/ $//')
-      # shellcheck disable=SC2086
-      got=$(complete_words $command "" | tr ' ' '\n' | grep -v / | grep -v '^$' | sort | tr '\n' ' ' | sed 's/ $//' || true)
-      for sub in $subs; do [[ " $got " == *" $sub "* ]] || fail "completing '$command ': no '$sub' in '$got'"; done
+      subs=$(awk '/^Subcommands:/ {s = 1; next} s && /^  [a-z]/ {print $1} s && /^$/ {s = 0}' "$work/help" | tr '\n' ' ')
+      [[ -z "$subs" ]] || query "$command " "$subs" has
       for flag in $(grep -oE '^  (-[a-z],)?--[a-z][a-z0-9-]*' "$work/help" | sed 's/^  //; s/^-[a-z],//'); do
-        # shellcheck disable=SC2086
-        got=$(complete_words $command "$flag")
-        [[ " $got " == *" $flag "* ]] || fail "completing '$command $flag': '$got'"
+        query "$command $flag" "$flag" has
       done
     done < "$work/commands"
+    bash "$work/complete.sh" "$script" < "$work/queries" > "$work/answers"
+    [[ $(wc -l < "$work/answers") == $(wc -l < "$work/queries") ]] || fail "not one answer per query: $(tail -3 "$work/answers")"
+    while IFS=$'\t' read -r words mode wanted answer; do
+      if [[ "$mode" == exact ]]; then
+        [[ "$answer" == "$wanted" ]] || fail "completing '$words': '$answer', wanted '$wanted'"
+      else
+        for w in $wanted; do [[ " $answer " == *" $w "* ]] || fail "completing '$words': no '$w' in '$answer'"; done
+      fi
+    done < <(paste "$work/queries" "$work/wanted" "$work/answers")
+    (( $(wc -l < "$work/queries") > 100 )) || fail "only $(wc -l < "$work/queries") completions checked"
     ;;
   flash)  # `goniocal flash` finds the installed image, and says plainly when there is none
     "$goniocal" flash --dry-run --json > "$work/out" 2> "$work/err" || fail "flash --dry-run: $(cat "$work/err")"
