@@ -13,3 +13,9 @@ add_dependencies(web_grab_gige_tests goniocal)
 
 # The HTTP server over real loopback sockets: routes, token and CSRF rules, every bad request a 4xx.
 goniocal_add_gtest(web_server_tests web SOURCES server_test.cpp LIBS goniocal_web nlohmann_json::nlohmann_json)
+
+# goniocal live against the replay camera: the JSON API, the POST rules, the page in headless Chromium.
+goniocal_add_gtest(web_live_tests web SOURCES live_test.cpp
+  LIBS goniocal_test_support goniocal_imageio goniocal_vision nlohmann_json::nlohmann_json TIMEOUT 60)
+target_compile_definitions(web_live_tests PRIVATE GONIOCAL_EXE="$<TARGET_FILE:goniocal>")
+add_dependencies(web_live_tests goniocal)

@@ -2,54 +2,17 @@
 // with a JSON body for every bad request (malformed, too long, wrong method, wrong origin).
 #include <gtest/gtest.h>
 
-#include <arpa/inet.h>
-#include <netinet/in.h>
-#include <sys/socket.h>
-#include <unistd.h>
-
 #include <nlohmann/json.hpp>
 #include <string>
 
 #include "io/error.h"
+#include "raw_http.h"
 #include "web/server.h"
 
 using namespace goniocal::web;
+using goniocal::testing::send_raw;
 
 namespace {
-
-// Sends `raw` to 127.0.0.1:port as it is and returns everything the server answers until it closes.
-std::string send_raw(int port, const std::string& raw) {
-  const int fd = socket(AF_INET, SOCK_STREAM, 0);
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_port = htons(static_cast<uint16_t>(port));
-  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  if (connect(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0) {
-    close(fd);
-    return "connect failed";
-  }
-  std::size_t sent = 0;
-  while (sent < raw.size()) {
-    const ssize_t n = send(fd, raw.data() + sent, raw.size() - sent, MSG_NOSIGNAL);
-    if (n <= 0) break;
-    sent += static_cast<std::size_t>(n);
-  }
-  // Until the whole response is in (headers and Content-Length bytes), or the server closes.
-  std::string out;
-  char buf[4096];
-  for (ssize_t n; (n = recv(fd, buf, sizeof buf, 0)) > 0;) {
-    out.append(buf, static_cast<std::size_t>(n));
-    const auto end = out.find("\r\n\r\n");
-    if (end == std::string::npos) continue;
-    if (raw.rfind("HEAD ", 0) == 0) break;
-    const auto length = out.find("Content-Length: ");
-    if (length != std::string::npos && length < end &&
-        out.size() >= end + 4 + std::stoul(out.substr(length + 16, out.find("\r\n", length) - length - 16)))
-      break;
-  }
-  close(fd);
-  return out;
-}
 
 int status_of(const std::string& response) {
   if (response.rfind("HTTP/1.1 ", 0) != 0) return -1;
