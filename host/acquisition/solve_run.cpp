@@ -12,26 +12,33 @@
 #include "calib/observations.h"
 #include "calib/result.h"
 #include "calib/rotary_solver.h"
+#include "calib/writer.h"
 #include "chessboard/calibrate.h"
 #include "chessboard/detect.h"
 #include "io/atomic_file.h"
 #include "io/error.h"
 #include "io/format.h"
-#include "report/report.h"
 
 namespace goniocal::acquisition {
 namespace {
 
+constexpr const char* kWhatToCheckRun =
+    "the plan's image_width, image_height, pixel_pitch_um and focal_mm (plan.json), the table's axes (psi outer, phi "
+    "inner) and the LED; the journal is intact: `goniocal solve RUN_DIR --keep-failed` writes the failed result";
+
 // What every run leaves for the person and for other tools: RESULT.json, the OpenCV and mrcal
-// exports and the report.
-std::filesystem::path write_run_result(const std::filesystem::path& directory, const calib::CalibrationResult& result) {
-  const auto path = directory / "RESULT.json";
-  calib::write_result_json(path, result);
-  const calib::OpenCvFit fit = calib::fit_opencv_model(result);
-  calib::export_opencv_yaml(result, fit, directory / "camera.yaml");
-  calib::export_mrcal_cameramodel(result, fit, directory / "camera.cameramodel");
-  report::write_report(result, directory / "report");
-  return path;
+// exports and the report, through the one calibration writer.
+std::filesystem::path write_run_result(const std::filesystem::path& directory, calib::CalibrationResult& result) {
+  calib::CalibrationOutputs outputs{directory / "RESULT.json", directory / "camera.yaml",
+                                    directory / "camera.cameramodel", directory / "report"};
+  outputs.what_to_check = kWhatToCheckRun;
+  return calib::write_calibration(result, outputs).result;
+}
+
+// The files a run's result comes from: its plan and its journal.
+void add_run_inputs(calib::CalibrationResult& result, const std::filesystem::path& directory) {
+  if (std::filesystem::exists(directory / "plan.json")) calib::add_input(result, "plan", directory / "plan.json");
+  calib::add_input(result, "journal", directory / "journal");
 }
 
 // A board plan's end: Zhang's calibration on the journaled corners of every view that saw the
@@ -70,6 +77,7 @@ std::filesystem::path solve_board_views(const std::filesystem::path& directory, 
   for (const chessboard::ViewFit& v : zhang.views) {
     if (v.outlier) log(io::format("board: %s is an outlier view (RMS %.3f px), left out", v.name.c_str(), v.rms_px));
   }
+  add_run_inputs(result, directory);
   return write_run_result(directory, result);
 }
 
@@ -138,9 +146,24 @@ std::filesystem::path solve_run_directory(const std::filesystem::path& directory
   calib::CameraSpec camera{plan.image_width, plan.image_height, plan.pixel_pitch_um, plan.focal_mm};
   calib::SolveOptions paper;
   calib::CalibrationResult result = calib::solve_rotary(set, camera, paper);
-  calib::write_result_json(directory / "RESULT-paper.json", result);
   std::set<double> distances;
   for (const Pass& p : plan.passes) distances.insert(p.distance_m);
+  add_run_inputs(result, directory);
+  calib::CalibrationOutputs paper_outputs{directory / "RESULT-paper.json"};
+  paper_outputs.what_to_check = kWhatToCheckRun;
+  if (distances.size() >= 2) {
+    // The full model's solve below is the run's result; the paper model's is kept for comparison
+    // even when it fails its checks (marked failed), and says so without ending the run.
+    paper_outputs.keep_failed = true;
+    try {
+      calib::write_calibration(result, paper_outputs);
+    } catch (const Error& e) {
+      if (e.kind() != ErrorKind::solve_failed) throw;
+      log(std::string("paper model: ") + e.what());
+    }
+  } else {
+    calib::write_calibration(result, paper_outputs);
+  }
   if (distances.size() >= 2) {
     calib::SolveOptions full;
     full.model = calib::ModelKind::full;
@@ -149,6 +172,7 @@ std::filesystem::path solve_run_directory(const std::filesystem::path& directory
                                                            std::to_string(std::max(p.distance_sigma_m, 1e-6))));
     }
     result = calib::solve_rotary(set, camera, full);
+    add_run_inputs(result, directory);
   }
   return write_run_result(directory, result);
 }

@@ -12,19 +12,16 @@
 #include "calib/result.h"
 #include "io/atomic_file.h"
 #include "io/error.h"
+#include "model/opencv_model.h"
 
 namespace goniocal::calib {
 namespace {
 
-// OpenCV's projection of a normalized point; params = fx fy cx cy k1 k2 p1 p2 k3.
+// OpenCV's projection (model/opencv_model.h) of a normalized point x, y.
 template <typename T>
 void opencv_project(const T* q, double x, double y, T* uv) {
-  const T r2 = T(x * x + y * y);
-  const T radial = T(1) + r2 * (q[4] + r2 * (q[5] + r2 * q[8]));
-  const T xd = T(x) * radial + T(2) * q[6] * T(x * y) + q[7] * (r2 + T(2 * x * x));
-  const T yd = T(y) * radial + q[6] * (r2 + T(2 * y * y)) + T(2) * q[7] * T(x * y);
-  uv[0] = q[0] * xd + q[2];
-  uv[1] = q[1] * yd + q[3];
+  const T p[3] = {T(x), T(y), T(1)};
+  model::opencv::project(q, p, uv);
 }
 
 struct OpenCvFitError {
@@ -63,15 +60,12 @@ std::vector<FieldSample> field_samples(const CalibrationResult& r) {
 }  // namespace
 
 OpenCvFit fit_opencv_model(const CalibrationResult& r) {
-  using namespace model;
-  const auto& in = r.intrinsics;
-  // goniocal p1 multiplies (r^2 + 2x^2) in x: that is OpenCV's p2, and vice versa.
-  std::array<double, 9> q = {in[ax], in[ay], in[u0], in[v0], in[k1], in[k2], in[p2], in[p1], in[k3]};
+  model::opencv::Params q = model::opencv::from_goniocal(r.intrinsics);
   const auto samples = field_samples(r);
   if (samples.size() < 20) throw Error(ErrorKind::solve_failed, "export: the model cannot be inverted over the field");
   ceres::Problem problem;
   for (const auto& s : samples) {
-    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<OpenCvFitError, 2, 9>(new OpenCvFitError{s.x, s.y, s.u, s.v}),
+    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<OpenCvFitError, 2, model::opencv::kParamCount>(new OpenCvFitError{s.x, s.y, s.u, s.v}),
                              nullptr, q.data());
   }
   ceres::Solver::Options options;
@@ -82,8 +76,8 @@ OpenCvFit fit_opencv_model(const CalibrationResult& r) {
   ceres::Solve(options, &problem, &summary);
 
   OpenCvFit fit;
-  fit.fx = q[0], fit.fy = q[1], fit.cx = q[2], fit.cy = q[3];
-  fit.distortion = {q[4], q[5], q[6], q[7], q[8]};
+  fit.fx = q[model::opencv::fx], fit.fy = q[model::opencv::fy], fit.cx = q[model::opencv::cx], fit.cy = q[model::opencv::cy];
+  fit.distortion = model::opencv::distortion_coefficients(q);
   double sum2 = 0;
   for (const auto& s : samples) {
     double uv[2];

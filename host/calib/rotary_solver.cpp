@@ -22,19 +22,18 @@
 namespace goniocal::calib {
 namespace {
 
-constexpr double kDegToRad = M_PI / 180.0;
-constexpr double kRadToArcsec = 180.0 / M_PI * 3600.0;
+using model::kDegToRad;
+using model::kRadToArcsec;
 
-// p_C = R_RC R_i (scale * direction) + t_RC, the equation (6).
+// p_C = R_RC R_i (scale * direction) + t_RC, the equation (6), on the solver's parameter
+// blocks (R_RC as a quaternion, t_RC absent in the paper model).
 template <typename T>
 Eigen::Matrix<T, 3, 1> point_in_camera(const T* quaternion_xyzw, const T* direction, const T& scale, const T* t_rc,
                                        double psi_rad, double phi_rad) {
   Eigen::Map<const Eigen::Quaternion<T>> r_rc(quaternion_xyzw);
-  Eigen::Map<const Eigen::Matrix<T, 3, 1>> p_r0(direction);
-  const Eigen::Matrix<T, 3, 3> r_i = model::table_rotation<T>(T(psi_rad), T(phi_rad));
-  Eigen::Matrix<T, 3, 1> p = r_rc * (r_i * (p_r0 * scale));
-  if (t_rc != nullptr) p += Eigen::Map<const Eigen::Matrix<T, 3, 1>>(t_rc);
-  return p;
+  const Eigen::Matrix<T, 3, 1> p_r0 = Eigen::Map<const Eigen::Matrix<T, 3, 1>>(direction) * scale;
+  if (t_rc == nullptr) return model::table_to_camera<T>(r_rc, T(psi_rad), T(phi_rad), p_r0);
+  return model::table_to_camera<T>(r_rc, T(psi_rad), T(phi_rad), p_r0, Eigen::Map<const Eigen::Matrix<T, 3, 1>>(t_rc));
 }
 
 // residual = weight * (predicted - observed); false (Ceres retries a smaller step) behind the camera.

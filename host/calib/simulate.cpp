@@ -47,14 +47,12 @@ std::vector<SimulatedPoint> points_at_distances(const std::vector<double>& dista
 }
 
 Simulation simulate(const SimulationConfig& c) {
-  constexpr double kDeg = M_PI / 180.0;
+  using model::kArcsecPerDeg;
+  using model::kDegToRad;
   Simulation sim;
   std::mt19937_64 rng(c.seed);
   std::normal_distribution<double> gauss(0.0, 1.0);
-  const Eigen::Matrix3d r_rc = (Eigen::AngleAxisd(c.rotation_deg.z() * kDeg, Eigen::Vector3d::UnitZ()) *
-                                Eigen::AngleAxisd(c.rotation_deg.y() * kDeg, Eigen::Vector3d::UnitY()) *
-                                Eigen::AngleAxisd(c.rotation_deg.x() * kDeg, Eigen::Vector3d::UnitX()))
-                                   .toRotationMatrix();
+  const Eigen::Matrix3d r_rc = model::rotation_xyz_deg(c.rotation_deg);
   const Eigen::Vector3d t_m = c.t_rc_mm / 1000.0;
   const auto psis = c.psi.values(), phis = c.phi.values();
   const size_t total = c.points.size() * psis.size() * phis.size();
@@ -65,13 +63,13 @@ Simulation simulate(const SimulationConfig& c) {
       if (c.progress) c.progress(done, total);  // before the row: a long first row shows too
       done += phis.size();
       for (double phi : phis) {
-        const Eigen::Vector3d p_c = r_rc * model::table_rotation(psi * kDeg, phi * kDeg) * p_r0 + t_m;
+        const Eigen::Vector3d p_c = model::table_to_camera(r_rc, psi * kDegToRad, phi * kDegToRad, p_r0, t_m);
         double uv[2];
         if (!model::project(c.intrinsics.data(), p_c.data(), uv)) continue;
         Observation o;
         o.point = point.id;
-        o.psi_deg = psi + c.encoder_noise_arcsec / 3600.0 * gauss(rng);
-        o.phi_deg = phi + c.encoder_noise_arcsec / 3600.0 * gauss(rng);
+        o.psi_deg = psi + c.encoder_noise_arcsec / kArcsecPerDeg * gauss(rng);
+        o.phi_deg = phi + c.encoder_noise_arcsec / kArcsecPerDeg * gauss(rng);
         o.u = uv[0] + c.noise_px * gauss(rng);
         o.v = uv[1] + c.noise_px * gauss(rng);
         if (o.u < 0 || o.v < 0 || o.u > c.camera.width - 1.0 || o.v > c.camera.height - 1.0) {

@@ -8,6 +8,8 @@
 #include <cmath>
 #include <vector>
 
+#include "model/angles.h"
+
 namespace goniocal::calib {
 
 void fill_uncertainty(CalibrationResult& result, const IntrinsicsCovariance& intrinsics, const Eigen::Matrix3d* t_rc,
@@ -88,7 +90,7 @@ double predicted_angular_error_arcsec(const model::Intrinsics& intrinsics, const
   const Eigen::MatrixXd relative = stacked - q * (q.transpose() * stacked);
   // A unit ray's small change is perpendicular to it, so its length is the angle.
   const double mean_variance = (relative * covariance * relative.transpose()).trace() / static_cast<double>(n);
-  return std::sqrt(std::max(mean_variance, 0.0)) * 180.0 / M_PI * 3600.0;
+  return std::sqrt(std::max(mean_variance, 0.0)) * model::kRadToArcsec;
 }
 
 BlockCovariance::BlockCovariance(ceres::Problem& problem, const Pairs& blocks, double scale) : scale_(scale) {

@@ -179,32 +179,21 @@ bool HomographyView::pixel_to_board(cv::Point2d pixel, cv::Point2d& board) const
 }
 
 CameraView::CameraView(const PinholeCamera& camera, cv::Vec3d rvec, cv::Vec3d tvec, double square_mm)
-    : cam_(camera), translation_(tvec), square_mm_(square_mm) {
+    : params_(camera.params()), translation_(tvec), square_mm_(square_mm) {
   cv::Rodrigues(rvec, rotation_);
 }
 
 bool CameraView::board_to_pixel(cv::Point2d board, cv::Point2d& pixel) const {
-  cv::Vec3d p = rotation_ * cv::Vec3d(board.x * square_mm_, board.y * square_mm_, 0.0) + translation_;
-  if (!(p[2] > 0)) return false;
-  double x = p[0] / p[2], y = p[1] / p[2], r2 = x * x + y * y;
-  double radial = 1 + r2 * (cam_.k1 + r2 * (cam_.k2 + r2 * cam_.k3));
-  double xd = x * radial + 2 * cam_.p1 * x * y + cam_.p2 * (r2 + 2 * x * x);
-  double yd = y * radial + cam_.p1 * (r2 + 2 * y * y) + 2 * cam_.p2 * x * y;
-  pixel = {cam_.cx + cam_.fx * xd, cam_.cy + cam_.fy * yd};
+  const cv::Vec3d p = rotation_ * cv::Vec3d(board.x * square_mm_, board.y * square_mm_, 0.0) + translation_;
+  double uv[2];
+  if (!model::opencv::project(params_.data(), p.val, uv)) return false;
+  pixel = {uv[0], uv[1]};
   return true;
 }
 
 bool CameraView::pixel_to_board(cv::Point2d pixel, cv::Point2d& board) const {
-  double xd = (pixel.x - cam_.cx) / cam_.fx, yd = (pixel.y - cam_.cy) / cam_.fy;
-  double x = xd, y = yd;
-  for (int it = 0; it < 30; ++it) {  // fixed-point inverse of the distortion
-    double r2 = x * x + y * y;
-    double radial = 1 + r2 * (cam_.k1 + r2 * (cam_.k2 + r2 * cam_.k3));
-    double dx = 2 * cam_.p1 * x * y + cam_.p2 * (r2 + 2 * x * x);
-    double dy = cam_.p1 * (r2 + 2 * y * y) + 2 * cam_.p2 * x * y;
-    x = (xd - dx) / radial;
-    y = (yd - dy) / radial;
-  }
+  double x, y;
+  model::opencv::undistort(params_, pixel.x, pixel.y, &x, &y);
   // Ray (x, y, 1) in the camera frame meets the board plane z_board = 0.
   cv::Matx33d rt = rotation_.t();
   cv::Vec3d dir = rt * cv::Vec3d(x, y, 1.0), origin = -(rt * translation_);

@@ -13,6 +13,7 @@
 
 #include "chessboard/pattern.h"
 #include "model/camera_model.h"
+#include "model/opencv_model.h"
 
 namespace goniocal::chessboard {
 
@@ -37,13 +38,15 @@ class HomographyView : public BoardView {
   cv::Matx33d h_, h_inv_;
 };
 
-// A pinhole camera with OpenCV's radial-tangential distortion (k1, k2, p1, p2, k3) looking at
-// the board, whose points are (u, v, 0) * square_mm in the board's frame.
+// A pinhole camera with OpenCV's radial-tangential distortion (k1, k2, p1, p2, k3, in OpenCV's
+// meaning: model/opencv_model.h) looking at the board, whose points are (u, v, 0) * square_mm in
+// the board's frame.
 struct PinholeCamera {
   double fx = 1000, fy = 1000, cx = 0, cy = 0;
   double k1 = 0, k2 = 0, p1 = 0, p2 = 0, k3 = 0;
   cv::Matx33d camera_matrix() const { return {fx, 0, cx, 0, fy, cy, 0, 0, 1}; }
   std::vector<double> distortion() const { return {k1, k2, p1, p2, k3}; }
+  model::opencv::Params params() const { return {fx, fy, cx, cy, k1, k2, p1, p2, k3}; }
 };
 
 class CameraView : public BoardView {
@@ -54,7 +57,7 @@ class CameraView : public BoardView {
   bool pixel_to_board(cv::Point2d pixel, cv::Point2d& board) const override;
 
  private:
-  PinholeCamera cam_;
+  model::opencv::Params params_;
   cv::Matx33d rotation_;
   cv::Vec3d translation_;
   double square_mm_;

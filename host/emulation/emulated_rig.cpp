@@ -37,10 +37,7 @@ EmulatedRig::EmulatedRig(const sim::EmulatorOptions& emulator_options, const Sce
     const double square = board_square_mm_ = spec->square_mm();
     const cv::Rect2d paper = shape.paper;
     board_shape_ = std::make_shared<const chessboard::PrintedShape>(std::move(shape));
-    const Eigen::Vector3d r = scene.board->rotation_deg * (M_PI / 180.0);
-    world_from_board_ = (Eigen::AngleAxisd(r.z(), Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(r.y(), Eigen::Vector3d::UnitY()) *
-                         Eigen::AngleAxisd(r.x(), Eigen::Vector3d::UnitX()))
-                            .toRotationMatrix();
+    world_from_board_ = model::rotation_xyz_deg(scene.board->rotation_deg);
     const Eigen::Vector3d centre_mm((paper.x + paper.width / 2) * square, (paper.y + paper.height / 2) * square, 0);
     world_board_origin_mm_ = Eigen::Vector3d(0, 0, scene.board->distance_m * 1000.0) - world_from_board_ * centre_mm;
   }
@@ -58,10 +55,10 @@ EmulatedRig::~EmulatedRig() {
 
 BoardInView EmulatedRig::board_at(double psi_deg, double phi_deg) const {
   // p_C = R_RC R_i p_table + t_RC, with the board's points in the table frame at zero.
-  const Eigen::Matrix3d table = model::table_rotation(psi_deg * M_PI / 180.0, phi_deg * M_PI / 180.0);
-  const Eigen::Matrix3d camera_from_board = truth_.R_rc * table * world_from_board_;
-  Eigen::Vector3d t = truth_.R_rc * table * world_board_origin_mm_;
-  if (truth_.t_rc_mm) t += *truth_.t_rc_mm;
+  const double psi = psi_deg * model::kDegToRad, phi = phi_deg * model::kDegToRad;
+  const Eigen::Matrix3d camera_from_board = truth_.R_rc * model::table_rotation(psi, phi) * world_from_board_;
+  const Eigen::Vector3d t = model::table_to_camera(truth_.R_rc, psi, phi, world_board_origin_mm_,
+                                                   truth_.t_rc_mm.value_or(Eigen::Vector3d::Zero()));
   cv::Matx33d rotation;
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j) rotation(i, j) = camera_from_board(i, j);
