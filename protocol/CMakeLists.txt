@@ -5,6 +5,7 @@ add_library(goniocal_protocol STATIC
   src/cobs.c
   src/frame.c
   src/messages.c
+  src/params.c
   src/link.c)
 target_include_directories(goniocal_protocol PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 set_target_properties(goniocal_protocol PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)

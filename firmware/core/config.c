@@ -1,24 +1,8 @@
-/* Configuration: the field table, defaults, per-field range checks and the cross-field rules. */
+/* Configuration: defaults, per-field range checks (the protocol's field table) and the
+ * cross-field rules. */
 #include "rig/config.h"
 
 #include <stddef.h>
-
-static const rig_config_field_info field_table[] = {
-#define RIG_CONFIG_AXIS_INFO(id, name, unit, lo, hi, dflt) {id, 1, #name, unit, lo, hi, dflt},
-#define RIG_CONFIG_GLOBAL_INFO(id, name, unit, lo, hi, dflt) {id, 0, #name, unit, lo, hi, dflt},
-    RIG_CONFIG_AXIS_FIELDS(RIG_CONFIG_AXIS_INFO) RIG_CONFIG_GLOBAL_FIELDS(RIG_CONFIG_GLOBAL_INFO)
-#undef RIG_CONFIG_AXIS_INFO
-#undef RIG_CONFIG_GLOBAL_INFO
-    {0, 0, NULL, NULL, 0, 0, 0}};
-
-const rig_config_field_info* rig_config_fields(void) { return field_table; }
-
-const rig_config_field_info* rig_config_field_find(uint16_t id) {
-  for (const rig_config_field_info* f = field_table; f->id != 0; ++f) {
-    if (f->id == id) return f;
-  }
-  return NULL;
-}
 
 /* Where a field lives in the struct; NULL for an unknown id. The axis was checked. */
 static int32_t* field_slot(rig_config* config, uint16_t id, uint8_t axis) {
@@ -52,7 +36,7 @@ static int32_t* field_slot(rig_config* config, uint16_t id, uint8_t axis) {
 
 static rig_config_status locate(const rig_config* config, uint16_t id, uint8_t axis,
                                 const rig_config_field_info** info, int32_t** slot) {
-  *info = rig_config_field_find(id);
+  *info = gp_config_field_find(id);
   if (*info == NULL) return RIG_CONFIG_UNKNOWN_FIELD;
   if (axis >= RIG_AXIS_COUNT || (!(*info)->per_axis && axis != 0)) return RIG_CONFIG_BAD_AXIS;
   /* The cast drops const only to share one lookup between get and set. */
@@ -61,7 +45,7 @@ static rig_config_status locate(const rig_config* config, uint16_t id, uint8_t a
 }
 
 void rig_config_defaults(rig_config* config) {
-  for (const rig_config_field_info* f = field_table; f->id != 0; ++f) {
+  for (const rig_config_field_info* f = gp_config_fields; f->id != 0; ++f) {
     const uint8_t axes = (uint8_t)(f->per_axis ? RIG_AXIS_COUNT : 1u);
     for (uint8_t axis = 0; axis < axes; ++axis) {
       *field_slot(config, f->id, axis) = f->default_value;
@@ -85,7 +69,7 @@ static rig_config_status fail(const char** why, const char* message) {
 
 rig_config_status rig_config_validate(const rig_config* config, uint32_t step_tick_hz,
                                       const char** why) {
-  for (const rig_config_field_info* f = field_table; f->id != 0; ++f) {
+  for (const rig_config_field_info* f = gp_config_fields; f->id != 0; ++f) {
     const uint8_t axes = (uint8_t)(f->per_axis ? RIG_AXIS_COUNT : 1u);
     for (uint8_t axis = 0; axis < axes; ++axis) {
       int32_t value = *field_slot((rig_config*)config, f->id, axis);

@@ -4,10 +4,6 @@
 
 #include "firmware_internal.h"
 
-/* CONFIG_GET/SET parameter ids with this bit address the firmware's own field table directly:
- * param = 0x8000 | field_id << 4 | axis (field ids in rig/config.h). */
-#define RIG_PARAM_NATIVE 0x8000u
-
 static uint8_t gp_fault_of(uint8_t fault) {
   switch ((rig_fault)fault) {
     case RIG_FAULT_NONE: return GP_FAULT_NONE;
@@ -114,52 +110,6 @@ static void status(rig_firmware* fw, gp_status_reply* reply) {
 
 /* ---- CONFIG_GET / CONFIG_SET ------------------------------------------------------------ */
 
-typedef enum param_unit { PARAM_PLAIN, PARAM_COUNTS_PER_S, PARAM_BOTH_AXES } param_unit;
-
-typedef struct param_target {
-  uint16_t field;
-  uint8_t axis;
-  uint8_t unit; /* param_unit */
-} param_target;
-
-static bool map_param(uint16_t param, param_target* t) {
-  t->unit = PARAM_PLAIN;
-  t->axis = 0;
-  if (param & RIG_PARAM_NATIVE) {
-    t->field = (uint16_t)((param & 0x7fffu) >> 4);
-    t->axis = (uint8_t)(param & 0xfu);
-    return rig_config_field_find(t->field) != NULL;
-  }
-  static const struct { uint16_t param, field; uint8_t unit; } globals[] = {
-      {GP_PARAM_SETTLE_WINDOW_COUNTS, RIG_CONFIG_SETTLE_WINDOW, PARAM_BOTH_AXES},
-      {GP_PARAM_SETTLE_TIME_MS, RIG_CONFIG_SETTLE_DWELL, PARAM_PLAIN},
-      {GP_PARAM_SETTLE_TIMEOUT_MS, RIG_CONFIG_SETTLE_TIMEOUT, PARAM_PLAIN},
-      {GP_PARAM_TRIGGER_PULSE_US, RIG_CONFIG_TRIGGER_WIDTH, PARAM_PLAIN},
-      {GP_PARAM_HEARTBEAT_TIMEOUT_MS, RIG_CONFIG_HEARTBEAT_TIMEOUT, PARAM_PLAIN}};
-  for (size_t i = 0; i < sizeof globals / sizeof globals[0]; ++i) {
-    if (globals[i].param == param) {
-      t->field = globals[i].field;
-      t->unit = globals[i].unit;
-      return true;
-    }
-  }
-  static const struct { uint16_t base, field; uint8_t unit; } per_axis[] = {
-      {GP_PARAM_MAX_VELOCITY_CPS, RIG_CONFIG_MAX_SPEED, PARAM_COUNTS_PER_S},
-      {GP_PARAM_ACCELERATION_CPS2, RIG_CONFIG_ACCEL, PARAM_COUNTS_PER_S},
-      {GP_PARAM_FOLLOWING_ERROR_COUNTS, RIG_CONFIG_FOLLOWING_ERROR, PARAM_PLAIN},
-      {GP_PARAM_SOFT_LIMIT_MIN, RIG_CONFIG_SOFT_LIMIT_MIN, PARAM_PLAIN},
-      {GP_PARAM_SOFT_LIMIT_MAX, RIG_CONFIG_SOFT_LIMIT_MAX, PARAM_PLAIN}};
-  for (size_t i = 0; i < sizeof per_axis / sizeof per_axis[0]; ++i) {
-    if (param >= per_axis[i].base && param < per_axis[i].base + RIG_AXIS_COUNT) {
-      t->field = per_axis[i].field;
-      t->axis = (uint8_t)(param - per_axis[i].base);
-      t->unit = per_axis[i].unit;
-      return true;
-    }
-  }
-  return false;
-}
-
 /* counts/s (the wire) <-> steps/s (the core), by the axis' counts and steps per revolution. */
 static int32_t scale(int64_t value, int64_t to, int64_t from) {
   const int64_t v = (value * to + (value >= 0 ? from / 2 : -from / 2)) / from;
@@ -178,34 +128,42 @@ static uint8_t config_status(rig_config_status s, uint8_t* bad_field) {
   return GP_STATUS_INTERNAL;
 }
 
+/* CONFIG_GET and CONFIG_SET by the protocol's parameter table (goniocal/protocol/params.h). */
 static uint8_t config_get(rig_firmware* fw, uint16_t param, int32_t* value, uint8_t* bad_field) {
-  param_target t;
-  if (!map_param(param, &t)) {
+  gp_param_target t;
+  if (!gp_param_resolve(param, &t)) {
     *bad_field = 1;
     return GP_STATUS_BAD_VALUE;
   }
   int32_t raw = 0;
-  uint8_t st = config_status(rig_core_config_get(&fw->core, t.field, t.axis, &raw), bad_field);
+  uint8_t st = config_status(rig_core_config_get(&fw->core, t.field->id, t.axis, &raw), bad_field);
   if (st != GP_STATUS_OK) return st;
   const rig_axis_config* cfg = &fw->core.config.axis[t.axis];
-  *value = t.unit == PARAM_COUNTS_PER_S ? scale(raw, cfg->counts_per_rev, cfg->steps_per_rev) : raw;
+  const bool scaled = t.named != NULL && t.named->scale == GP_SCALE_STEPS_AS_COUNTS;
+  *value = scaled ? scale(raw, cfg->counts_per_rev, cfg->steps_per_rev) : raw;
   return GP_STATUS_OK;
 }
 
+/* All or nothing: a parameter of both axes that one axis refuses leaves the other unchanged. */
 static uint8_t config_set(rig_firmware* fw, uint16_t param, int32_t value, uint8_t* bad_field) {
-  param_target t;
-  if (!map_param(param, &t)) {
+  gp_param_target t;
+  if (!gp_param_resolve(param, &t)) {
     *bad_field = 1;
     return GP_STATUS_BAD_VALUE;
   }
-  const rig_axis_config* cfg = &fw->core.config.axis[t.axis < RIG_AXIS_COUNT ? t.axis : 0];
-  const int32_t raw =
-      t.unit == PARAM_COUNTS_PER_S ? scale(value, cfg->steps_per_rev, cfg->counts_per_rev) : value;
-  const uint8_t last_axis = t.unit == PARAM_BOTH_AXES ? RIG_AXIS_COUNT - 1u : t.axis;
+  const rig_config before = fw->core.config;
+  const bool all = t.named != NULL && t.named->both_axes;
+  const uint8_t last_axis = all ? RIG_AXIS_COUNT - 1u : t.axis;
   for (uint8_t axis = t.axis; axis <= last_axis; ++axis) {
-    const uint8_t st = config_status(rig_core_config_set(&fw->core, t.field, axis, raw, NULL),
+    const rig_axis_config* cfg = &fw->core.config.axis[axis];
+    const bool scaled = t.named != NULL && t.named->scale == GP_SCALE_STEPS_AS_COUNTS;
+    const int32_t raw = scaled ? scale(value, cfg->steps_per_rev, cfg->counts_per_rev) : value;
+    const uint8_t st = config_status(rig_core_config_set(&fw->core, t.field->id, axis, raw, NULL),
                                      bad_field);
-    if (st != GP_STATUS_OK) return st;
+    if (st != GP_STATUS_OK) {
+      fw->core.config = before; /* only fields without derived state reach a second axis */
+      return st;
+    }
   }
   return GP_STATUS_OK;
 }
@@ -232,6 +190,9 @@ void rig_dispatch_deliver(void* user, uint8_t type, uint8_t seq, const uint8_t* 
   rig_firmware* fw = user;
   rig_core_host_alive(&fw->core);
   const gp_message_desc* desc = gp_find_message(type);
+  if (type < GP_MSG_COMMAND_FIRST || type > GP_MSG_COMMAND_LAST) {
+    return; /* not a command type: no reply could be told from a real one (SPEC 6.1); acked only */
+  }
   if (desc == NULL || desc->kind != GP_KIND_COMMAND) {
     respond(fw, type, seq, GP_STATUS_UNKNOWN_MESSAGE, 0, NULL, NULL);
     return;
@@ -311,7 +272,7 @@ void rig_dispatch_deliver(void* user, uint8_t type, uint8_t seq, const uint8_t* 
         st = GP_STATUS_BUSY;
       } else {
         fw->bootloader_pending = 1;
-        fw->bootloader_at = fw->core.now + 200u * fw->core.ticks_per_ms;
+        fw->bootloader_at = fw->core.now + GP_BOOTLOADER_ACK_WAIT_MS * fw->core.ticks_per_ms;
       }
       break;
     default:
@@ -334,7 +295,7 @@ void rig_dispatch_events(rig_firmware* fw) {
       case RIG_EVENT_HOMED: {
         gp_homed_event ev = {0, 0};
         ev.axis = (uint8_t)(e.axis_mask & 2u ? 1u : 0u);
-        ev.index_position = 0; /* the index is zero after homing, by definition */
+        ev.index_position = e.index_position;
         type = GP_MSG_EVENT_HOMED;
         n = gp_encode(&gp_homed_event_layout, &ev, payload, sizeof payload);
         break;

@@ -131,6 +131,7 @@ void rig_homing_poll(rig_core* core) {
       break;
     case RIG_HOME_FINISH:
       if (!a->profile.active) {
+        a->home_index_position = (int32_t)((uint32_t)a->index_count - (uint32_t)a->encoder_zero);
         a->encoder_zero = a->index_count;
         a->homed = 1;
         rig_motion_resync(core, axis);
@@ -147,6 +148,7 @@ void rig_homing_poll(rig_core* core) {
         rig_event event;
         rig_event_prepare(core, &event, RIG_EVENT_HOMED);
         event.axis_mask = (uint8_t)(1u << axis);
+        event.index_position = a->home_index_position;
         rig_event_push(core, &event);
         if (core->homing_mask != 0) begin_next(core);
       }

@@ -43,6 +43,7 @@ void rig_motion_resync(rig_core* core, uint8_t axis) {
 void rig_motion_abort(rig_core* core) {
   core->move_active = 0;
   core->move_mask = 0;
+  core->stop_mask = 0;
   for (uint8_t axis = 0; axis < RIG_AXIS_COUNT; ++axis) {
     core->axis[axis].phase = RIG_AXIS_IDLE;
     core->axis[axis].queued = 0;
@@ -187,11 +188,21 @@ rig_result rig_core_stop(rig_core* core) {
   }
   rig_homing_abort(core);
   rig_motion_abort(core);
-  for (uint8_t axis = 0; axis < RIG_AXIS_COUNT; ++axis) {
-    /* The target follows the braking axis so the next relative move starts from there. */
-    core->axis[axis].target = rig_axis_encoder(core, axis);
-  }
+  /* Each target becomes the commanded position where the axis comes to rest (track_stop), so
+   * the next relative move starts from there; until then the axis is braking (busy). */
+  core->stop_mask = (uint8_t)((1u << RIG_AXIS_COUNT) - 1u);
   return RIG_OK;
+}
+
+/* After STOP: an axis' target is where its braking profile ended. */
+static void track_stop(rig_core* core) {
+  for (uint8_t axis = 0; axis < RIG_AXIS_COUNT; ++axis) {
+    rig_axis* a = &core->axis[axis];
+    if ((core->stop_mask & (1u << axis)) && !a->profile.active) {
+      a->target = rig_counts_from_steps(&core->config.axis[axis], a->profile.position);
+      core->stop_mask = (uint8_t)(core->stop_mask & ~(1u << axis));
+    }
+  }
 }
 
 /* Tracks whether the axis is at rest: the encoder's spread (max - min) has stayed within the
@@ -264,6 +275,7 @@ bool rig_motion_axis_settle(rig_core* core, uint8_t axis) {
 }
 
 void rig_motion_poll(rig_core* core) {
+  if (core->stop_mask != 0) track_stop(core);
   if (!core->move_active) return;
   for (uint8_t axis = 0; axis < RIG_AXIS_COUNT; ++axis) {
     const rig_axis* a = &core->axis[axis];

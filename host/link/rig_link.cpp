@@ -24,9 +24,26 @@ constexpr uint8_t window_size = 4;
 
 enum class Connection { disconnected, handshaking, identifying, ready, incompatible, closed };
 
+// A command the message table marks idempotent may be sent again after a lost link.
 bool is_query(uint8_t type) {
-  return type == GP_MSG_IDENTIFY || type == GP_MSG_GET_STATUS || type == GP_MSG_CONFIG_GET ||
-         type == GP_MSG_HEARTBEAT;
+  const gp_message_desc* desc = gp_find_message(type);
+  return desc != nullptr && desc->kind == GP_KIND_COMMAND && desc->idempotent != 0;
+}
+
+// Decodes an event by its layout in the message table into the EventData alternative whose
+// struct has that layout; false for an unknown type or a short payload (a newer firmware).
+template <size_t I = 0>
+bool decode_event(const gp_layout* layout, const uint8_t* payload, size_t len, EventData& out) {
+  if constexpr (I < std::variant_size_v<EventData>) {
+    using T = std::variant_alternative_t<I, EventData>;
+    if (layout != &gp_layout_of<T>()) return decode_event<I + 1>(layout, payload, len, out);
+    T value{};
+    if (gp_decode(layout, payload, len, &value) != GP_STATUS_OK) return false;
+    out = value;
+    return true;
+  } else {
+    return false;
+  }
 }
 
 ErrorKind kind_for_status(uint8_t status) {
@@ -165,18 +182,9 @@ struct RigLink::State {
     }
     Event event;
     event.type = type;
-    bool ok = false;
-    auto decode = [&](auto value, const gp_layout& layout) {
-      ok = gp_decode(&layout, payload, len, &value) == GP_STATUS_OK;
-      event.data = value;
-    };
-    switch (type) {
-      case GP_MSG_EVENT_HOMED: decode(gp_homed_event{}, gp_homed_event_layout); break;
-      case GP_MSG_EVENT_SETTLED: decode(gp_settled_event{}, gp_settled_event_layout); break;
-      case GP_MSG_EVENT_TRIGGERED: decode(gp_triggered_event{}, gp_triggered_event_layout); break;
-      case GP_MSG_EVENT_FAULT: decode(gp_fault_event{}, gp_fault_event_layout); break;
-      default: break;
-    }
+    const gp_message_desc* desc = gp_find_message(type);
+    const bool ok = desc != nullptr && desc->kind == GP_KIND_EVENT &&
+                    decode_event(desc->request, payload, len, event.data);
     if (!ok) return;  // unknown or short event: a newer firmware; ignore it
     to_dispatch.push_back(event);  // to the subscribers, then to the queue (the reader loop)
   }

@@ -7,37 +7,10 @@
 #include <cstdio>
 #include <limits>
 
-extern "C" {
-#include "rig/config.h"  // the firmware's own field table (firmware/include)
-}
+#include "goniocal/protocol/params.h"
 
 namespace goniocal::rig {
 namespace {
-
-// CONFIG_GET/SET ids with this bit address the firmware's field table directly:
-// 0x8000 | field_id << 4 | axis (firmware/core/dispatch.c).
-constexpr uint16_t kNativeParam = 0x8000;
-
-struct ProtocolParam {
-  const char* name;
-  uint16_t id;
-  bool per_axis;
-  const char* unit;
-  const char* summary;
-};
-
-const ProtocolParam kProtocolParams[] = {
-    {"settle_window_counts", GP_PARAM_SETTLE_WINDOW_COUNTS, false, "counts", "|encoder - target| that counts as settled (both axes)"},
-    {"settle_time_ms", GP_PARAM_SETTLE_TIME_MS, false, "ms", "time inside the window before SETTLED"},
-    {"settle_timeout_ms", GP_PARAM_SETTLE_TIMEOUT_MS, false, "ms", "no settle within this: fault"},
-    {"trigger_pulse_us", GP_PARAM_TRIGGER_PULSE_US, false, "us", "camera trigger pulse width"},
-    {"heartbeat_timeout_ms", GP_PARAM_HEARTBEAT_TIMEOUT_MS, false, "ms", "0 disables; host silent this long while moving: fault"},
-    {"max_velocity_cps", GP_PARAM_MAX_VELOCITY_CPS, true, "counts/s", "top speed"},
-    {"acceleration_cps2", GP_PARAM_ACCELERATION_CPS2, true, "counts/s^2", "acceleration and deceleration"},
-    {"following_error_counts", GP_PARAM_FOLLOWING_ERROR_COUNTS, true, "counts", "|encoder - commanded| beyond this while moving: fault"},
-    {"soft_limit_min", GP_PARAM_SOFT_LIMIT_MIN, true, "counts", "lowest target"},
-    {"soft_limit_max", GP_PARAM_SOFT_LIMIT_MAX, true, "counts", "highest target"},
-};
 
 std::string lower(std::string s) {
   std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
@@ -351,14 +324,22 @@ void RigClient::clear_fault() { link_->clear_fault(); }
 uint32_t RigClient::heartbeat(uint32_t token) { return link_->heartbeat(token); }
 void RigClient::enter_bootloader() { guarded([&] { link_->enter_bootloader(); }); }
 
+// Names come from the protocol's parameter table (goniocal/protocol/params.h, SPEC.md 6.4).
 std::vector<RigClient::ConfigName> RigClient::config_names() {
   std::vector<ConfigName> names;
-  for (const ProtocolParam& p : kProtocolParams) names.push_back({p.name, p.unit, p.summary, p.per_axis});
-  for (const rig_config_field_info* f = rig_config_fields(); f->id != 0; ++f) {
-    names.push_back({f->name, f->unit,
-                     "firmware field " + std::to_string(f->id) + ", " + std::to_string(f->min) + ".." +
-                         std::to_string(f->max) + ", default " + std::to_string(f->default_value),
-                     f->per_axis != 0});
+  for (size_t i = 0; i < gp_param_count; ++i) {
+    const gp_param& p = gp_params[i];
+    const gp_config_field* f = gp_config_field_find(p.field);
+    names.push_back({p.name, p.unit,
+                     std::string(f->summary) + " (field " + f->name + (p.both_axes ? ", both axes" : "") + ")",
+                     p.per_axis != 0});
+  }
+  for (size_t i = 0; i < gp_config_field_count; ++i) {
+    const gp_config_field& f = gp_config_fields[i];
+    names.push_back({f.name, f.unit,
+                     "firmware field " + std::to_string(f.id) + ", " + std::to_string(f.min) + ".." +
+                         std::to_string(f.max) + ", default " + std::to_string(f.default_value),
+                     f.per_axis != 0});
   }
   return names;
 }
@@ -371,13 +352,13 @@ uint16_t RigClient::param_id(const std::string& name, std::optional<uint8_t> axi
     if (axis && *axis > 1) throw Error(ErrorKind::usage, "axis must be psi (0) or phi (1)");
     return axis.value_or(0);
   };
-  for (const ProtocolParam& p : kProtocolParams) {
-    if (key == p.name) return static_cast<uint16_t>(p.id + check_axis(p.per_axis));
+  for (size_t i = 0; i < gp_param_count; ++i) {
+    const gp_param& p = gp_params[i];
+    if (key == p.name) return static_cast<uint16_t>(p.id + check_axis(p.per_axis != 0));
   }
-  for (const rig_config_field_info* f = rig_config_fields(); f->id != 0; ++f) {
-    if (key == lower(f->name)) {
-      return static_cast<uint16_t>(kNativeParam | (f->id << 4) | check_axis(f->per_axis != 0));
-    }
+  for (size_t i = 0; i < gp_config_field_count; ++i) {
+    const gp_config_field& f = gp_config_fields[i];
+    if (key == lower(f.name)) return GP_PARAM_NATIVE_ID(f.id, check_axis(f.per_axis != 0));
   }
   throw Error(ErrorKind::usage, "unknown config name '" + name + "' (see `goniocal rig config list`)");
 }

@@ -111,40 +111,39 @@ const gp_layout gp_settled_event_layout = LAYOUT(gp_settled_event, settled_field
 const gp_layout gp_triggered_event_layout = LAYOUT(gp_triggered_event, triggered_fields);
 const gp_layout gp_fault_event_layout = LAYOUT(gp_fault_event, fault_fields);
 
+/* Rows: link frames, commands (answered by type | 0x80; idempotent ones may be repeated), events. */
+#define LINK(type, name, payload, summary) {type, #name, GP_KIND_LINK, payload, NULL, summary, 0, NULL}
+#define COMMAND(type, name, request, reply, idempotent, summary) \
+  {type, #name, GP_KIND_COMMAND, request, reply, summary, idempotent, #name " reply"}
+#define EVENT(type, name, payload, summary) {type, #name, GP_KIND_EVENT, payload, NULL, summary, 0, NULL}
 const gp_message_desc gp_message_table[] = {
-    {GP_MSG_ACK, "ACK", GP_KIND_LINK, NULL, NULL, "acknowledges without data (ack field only)"},
-    {GP_MSG_LINK_RESET, "LINK_RESET", GP_KIND_LINK, &gp_link_reset_layout, NULL,
-     "starts a session: both sides restart sequence numbers at 0"},
-    {GP_MSG_LINK_RESET_ACK, "LINK_RESET_ACK", GP_KIND_LINK, &gp_link_reset_layout, NULL,
-     "confirms LINK_RESET, echoing its nonce"},
-    {GP_MSG_IDENTIFY, "IDENTIFY", GP_KIND_COMMAND, NULL, &gp_identify_reply_layout,
-     "versions, board, axes and capabilities"},
-    {GP_MSG_GET_STATUS, "GET_STATUS", GP_KIND_COMMAND, NULL, &gp_status_reply_layout,
-     "state, positions, fault, counters"},
-    {GP_MSG_CONFIG_GET, "CONFIG_GET", GP_KIND_COMMAND, &gp_config_get_request_layout, &gp_config_reply_layout,
-     "reads one parameter"},
-    {GP_MSG_CONFIG_SET, "CONFIG_SET", GP_KIND_COMMAND, &gp_config_set_request_layout, &gp_config_reply_layout,
-     "writes one parameter (RAM only)"},
-    {GP_MSG_HOME, "HOME", GP_KIND_COMMAND, &gp_home_request_layout, NULL,
-     "homes the axes in the mask; HOMED per axis follows"},
-    {GP_MSG_MOVE, "MOVE", GP_KIND_COMMAND, &gp_move_request_layout, NULL,
-     "starts a move; SETTLED (and TRIGGERED) follow"},
-    {GP_MSG_STOP, "STOP", GP_KIND_COMMAND, NULL, NULL, "decelerates all axes to a stop"},
-    {GP_MSG_TRIGGER, "TRIGGER", GP_KIND_COMMAND, NULL, NULL, "fires the camera trigger now"},
-    {GP_MSG_CLEAR_FAULT, "CLEAR_FAULT", GP_KIND_COMMAND, NULL, NULL,
-     "leaves FAULT (axes must be homed again)"},
-    {GP_MSG_HEARTBEAT, "HEARTBEAT", GP_KIND_COMMAND, &gp_heartbeat_layout, &gp_heartbeat_layout,
-     "keeps the host watchdog alive"},
-    {GP_MSG_ENTER_BOOTLOADER, "ENTER_BOOTLOADER", GP_KIND_COMMAND, &gp_enter_bootloader_request_layout, NULL,
-     "replies, then resets into the system bootloader"},
-    {GP_MSG_EVENT_HOMED, "HOMED", GP_KIND_EVENT, &gp_homed_event_layout, NULL, "an axis found its index"},
-    {GP_MSG_EVENT_SETTLED, "SETTLED", GP_KIND_EVENT, &gp_settled_event_layout, NULL,
-     "a move ended inside the settle window"},
-    {GP_MSG_EVENT_TRIGGERED, "TRIGGERED", GP_KIND_EVENT, &gp_triggered_event_layout, NULL,
-     "the camera trigger fired"},
-    {GP_MSG_EVENT_FAULT, "FAULT", GP_KIND_EVENT, &gp_fault_event_layout, NULL,
-     "the rig entered FAULT"},
+    LINK(GP_MSG_ACK, ACK, NULL, "acknowledges without data (ack field only)"),
+    LINK(GP_MSG_LINK_RESET, LINK_RESET, &gp_link_reset_layout,
+         "starts a session: both sides restart sequence numbers at 0"),
+    LINK(GP_MSG_LINK_RESET_ACK, LINK_RESET_ACK, &gp_link_reset_layout, "confirms LINK_RESET, echoing its nonce"),
+    COMMAND(GP_MSG_IDENTIFY, IDENTIFY, NULL, &gp_identify_reply_layout, 1, "versions, board, axes and capabilities"),
+    COMMAND(GP_MSG_GET_STATUS, GET_STATUS, NULL, &gp_status_reply_layout, 1, "state, positions, fault, counters"),
+    COMMAND(GP_MSG_CONFIG_GET, CONFIG_GET, &gp_config_get_request_layout, &gp_config_reply_layout, 1,
+            "reads one parameter"),
+    COMMAND(GP_MSG_CONFIG_SET, CONFIG_SET, &gp_config_set_request_layout, &gp_config_reply_layout, 0,
+            "writes one parameter (RAM only)"),
+    COMMAND(GP_MSG_HOME, HOME, &gp_home_request_layout, NULL, 0, "homes the axes in the mask; HOMED per axis follows"),
+    COMMAND(GP_MSG_MOVE, MOVE, &gp_move_request_layout, NULL, 0, "starts a move; SETTLED (and TRIGGERED) follow"),
+    COMMAND(GP_MSG_STOP, STOP, NULL, NULL, 0, "decelerates all axes to a stop"),
+    COMMAND(GP_MSG_TRIGGER, TRIGGER, NULL, NULL, 0, "fires the camera trigger now"),
+    COMMAND(GP_MSG_CLEAR_FAULT, CLEAR_FAULT, NULL, NULL, 0, "leaves FAULT (some faults: axes must be homed again)"),
+    COMMAND(GP_MSG_HEARTBEAT, HEARTBEAT, &gp_heartbeat_layout, &gp_heartbeat_layout, 1,
+            "keeps the host watchdog alive"),
+    COMMAND(GP_MSG_ENTER_BOOTLOADER, ENTER_BOOTLOADER, &gp_enter_bootloader_request_layout, NULL, 0,
+            "replies, then resets into the system bootloader"),
+    EVENT(GP_MSG_EVENT_HOMED, HOMED, &gp_homed_event_layout, "an axis found its index"),
+    EVENT(GP_MSG_EVENT_SETTLED, SETTLED, &gp_settled_event_layout, "a move ended inside the settle window"),
+    EVENT(GP_MSG_EVENT_TRIGGERED, TRIGGERED, &gp_triggered_event_layout, "the camera trigger fired"),
+    EVENT(GP_MSG_EVENT_FAULT, FAULT, &gp_fault_event_layout, "the rig entered FAULT"),
 };
+#undef LINK
+#undef COMMAND
+#undef EVENT
 const size_t gp_message_table_size = sizeof gp_message_table / sizeof gp_message_table[0];
 
 size_t gp_field_wire_size(const gp_field* field) {
@@ -176,17 +175,11 @@ const gp_message_desc* gp_find_message(uint8_t type) {
 
 const char* gp_message_name(uint8_t type) {
   /* Static strings only: no buffer, so safe from any thread. */
-  static const char* const reply_names[] = {
-      "IDENTIFY reply", "GET_STATUS reply", "CONFIG_GET reply", "CONFIG_SET reply",
-      "HOME reply", "MOVE reply", "STOP reply", "TRIGGER reply", "CLEAR_FAULT reply",
-      "HEARTBEAT reply", "ENTER_BOOTLOADER reply"};
   const gp_message_desc* desc = gp_find_message(type);
   if (desc != NULL) return desc->name;
   if ((type & GP_RESPONSE_BIT) != 0) {
-    uint8_t command = (uint8_t)(type & (uint8_t)~GP_RESPONSE_BIT);
-    if (command >= GP_MSG_IDENTIFY && command <= GP_MSG_ENTER_BOOTLOADER) {
-      return reply_names[command - GP_MSG_IDENTIFY];
-    }
+    desc = gp_find_message((uint8_t)(type & (uint8_t)~GP_RESPONSE_BIT));
+    if (desc != NULL && desc->kind == GP_KIND_COMMAND) return desc->reply_name;
   }
   return "unknown message";
 }

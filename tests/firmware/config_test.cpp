@@ -23,7 +23,7 @@ TEST(Config, DefaultsAreConsistentAndSuitAOneArcsecTable) {
 }
 
 TEST(Config, EveryFieldHasItsRangeChecked) {
-  for (const rig_config_field_info* f = rig_config_fields(); f->id != 0; ++f) {
+  for (const rig_config_field_info* f = gp_config_fields; f->id != 0; ++f) {
     rig_config c;
     rig_config_defaults(&c);
     const char* why = nullptr;

@@ -15,7 +15,9 @@
  * Invariants checked at every delivery and at the end:
  *   - every delivered message gets exactly one answer, of its type | RESPONSE, carrying its seq,
  *     with a known status; responses reach the host in the order of the commands;
- *   - unknown or non-command types are answered UNKNOWN_MESSAGE;
+ *   - unknown types in the command range (0x10..0x3F) are answered UNKNOWN_MESSAGE; a reliable
+ *     frame of any other type (an event's, a reply's, a reserved one) gets no answer at all, so
+ *     no reply type can be mistaken for a real one (SPEC.md 6.1);
  *   - an accepted MOVE never commands a target outside the soft limits in force;
  *   - a refused MOVE, HOME or CONFIG_SET changes neither the targets nor the configuration;
  *   - the firmware's transmit window never overflows, and at the end every command was
@@ -109,6 +111,10 @@ static void checked_deliver(void* user, uint8_t type, uint8_t seq, const uint8_t
 
   rig_dispatch_deliver(user, type, seq, payload, len);
 
+  if (type < GP_MSG_COMMAND_FIRST || type > GP_MSG_COMMAND_LAST) {
+    if (gp_link_in_flight(&fw.link) != in_flight) abort(); /* not a command: never answered */
+    return;
+  }
   /* Exactly one answer, of the right type, for this seq, with a known status. */
   if (gp_link_in_flight(&fw.link) != in_flight + 1u) abort();
   const gp_tx_slot* answer = newest_mcu_frame();
@@ -256,6 +262,10 @@ static void send_command(uint8_t type, const uint8_t* payload, size_t len) {
   for (int i = 0; i < 200 && gp_link_in_flight(&host) >= HOST_WINDOW; ++i) run_ms(1);
   uint8_t seq = 0;
   if (gp_link_send(&host, type, payload, len, now_ms(), &seq) != GP_SEND_OK) return;
+  if (type < GP_MSG_COMMAND_FIRST || type > GP_MSG_COMMAND_LAST) {
+    pump(); /* acknowledged, never answered */
+    return;
+  }
   if (pending_count == 256) abort();
   pending[(pending_head + pending_count) % 256u].seq = seq;
   pending[(pending_head + pending_count) % 256u].type = type;

@@ -6,7 +6,7 @@ goniocal_add_script_test(vectors_c protocol
   COMMAND $<TARGET_FILE:protocol_vectors_c> ${PROJECT_SOURCE_DIR}/protocol/vectors/frames.txt TIMEOUT 30)
 
 goniocal_add_gtest(protocol_test protocol
-  SOURCES frame_test.cpp link_test.cpp vectors_test.cpp
+  SOURCES frame_test.cpp link_test.cpp vectors_test.cpp params_test.cpp
   LIBS goniocal_protocol nlohmann_json::nlohmann_json)
 
 # SPEC.md's message tables are generated from the C table and must be current.

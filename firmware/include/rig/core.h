@@ -77,6 +77,7 @@ typedef struct rig_event {
   int32_t commanded[RIG_AXIS_COUNT]; /* commanded counts (from the step positions) */
   uint32_t settle_time_us;   /* SETTLED/TRIGGERED: profile end -> settled */
   uint64_t timestamp;        /* ticks since boot: the trigger edge for TRIGGERED */
+  int32_t index_position;    /* HOMED: the index in the counts used before this homing */
 } rig_event;
 
 typedef struct rig_axis_status {
@@ -157,6 +158,7 @@ typedef struct rig_axis {
   uint8_t queued;               /* sequential mode: waits for the previous axis */
   int8_t home_direction;        /* current search direction */
   int32_t home_backoff;         /* steps moved back past the index */
+  int32_t home_index_position;  /* the index found, in the counts before the new zero */
   uint64_t profile_end;         /* tick the profile ended (settle time origin) */
   uint64_t in_window_since;     /* 0: not in the settle window */
   uint64_t rest_since;          /* 0: not at rest; else the encoder's spread since then is */
@@ -202,6 +204,7 @@ typedef struct rig_core {
   uint8_t homing_mask;  /* axes still to home, in order psi then phi */
   uint8_t move_active;  /* a move (one or both axes) is in progress */
   uint8_t move_mask;
+  uint8_t stop_mask;    /* axes braking after STOP: their target is set where they stop */
   uint8_t fault;        /* rig_fault */
   uint8_t fault_axis;
   uint8_t reset_cause;

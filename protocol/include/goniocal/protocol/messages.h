@@ -10,6 +10,8 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "goniocal/protocol/params.h"
+
 #ifdef __cplusplus
 extern "C" {
 #endif
@@ -21,6 +23,9 @@ extern "C" {
 #define GP_NO_AXIS 0xFFu
 #define GP_BOOTLOADER_MAGIC 0x544F4F42u /* "BOOT" little-endian: guards ENTER_BOOTLOADER */
 #define GP_RESPONSE_BIT 0x80u           /* response type = command type | GP_RESPONSE_BIT */
+#define GP_MSG_COMMAND_FIRST 0x10u      /* command types: 0x10..0x3F (SPEC.md 6.1) */
+#define GP_MSG_COMMAND_LAST 0x3Fu
+#define GP_BOOTLOADER_ACK_WAIT_MS 100u  /* ENTER_BOOTLOADER: reset once the reply is acked, or after this */
 
 typedef enum gp_message_type {
   /* link control (unreliable, SPEC.md section 5) */
@@ -99,19 +104,7 @@ typedef enum gp_fault_cause {
 #define GP_MOVE_RELATIVE 1u
 #define GP_MOVE_TRIGGER_WHEN_SETTLED 0x01u
 
-/* Parameter ids for CONFIG_GET/CONFIG_SET (SPEC.md 6.4). Per-axis ids add the axis (0 or 1). */
-typedef enum gp_param_id {
-  GP_PARAM_SETTLE_WINDOW_COUNTS = 0x0001,   /* |encoder - target| that counts as settled */
-  GP_PARAM_SETTLE_TIME_MS = 0x0002,         /* time inside the window before SETTLED */
-  GP_PARAM_SETTLE_TIMEOUT_MS = 0x0003,      /* no settle within this: SETTLE_TIMEOUT fault */
-  GP_PARAM_TRIGGER_PULSE_US = 0x0004,       /* camera trigger pulse width */
-  GP_PARAM_HEARTBEAT_TIMEOUT_MS = 0x0005,   /* 0 disables the heartbeat watchdog */
-  GP_PARAM_MAX_VELOCITY_CPS = 0x0100,       /* + axis: counts per second */
-  GP_PARAM_ACCELERATION_CPS2 = 0x0110,      /* + axis: counts per second squared */
-  GP_PARAM_FOLLOWING_ERROR_COUNTS = 0x0120, /* + axis */
-  GP_PARAM_SOFT_LIMIT_MIN = 0x0130,         /* + axis: counts */
-  GP_PARAM_SOFT_LIMIT_MAX = 0x0140          /* + axis: counts */
-} gp_param_id;
+/* Parameter ids for CONFIG_GET/CONFIG_SET: goniocal/protocol/params.h. */
 
 /* ---- payload structs (wire order = member order) ---- */
 
@@ -193,7 +186,8 @@ typedef struct gp_enter_bootloader_request {
 
 typedef struct gp_homed_event {
   uint8_t axis;
-  int32_t index_position; /* encoder count latched at the index pulse, after re-zeroing */
+  int32_t index_position; /* where the index was found, in the axis' counts before this homing
+                           * (since boot, or since the previous homing's zero); it is 0 after */
 } gp_homed_event;
 
 typedef struct gp_settled_event {
@@ -243,6 +237,10 @@ typedef struct gp_message_desc {
   const gp_layout* request; /* command request / event / link payload; NULL = empty */
   const gp_layout* reply;   /* command reply body; NULL = empty */
   const char* summary;
+  /* Commands: 1 when executing it twice has the effect of once (a query), so a host may send
+   * it again after a link loss left its reply unknown; 0 for commands that act. */
+  uint8_t idempotent;
+  const char* reply_name; /* commands: "IDENTIFY reply"; NULL otherwise */
 } gp_message_desc;
 
 extern const gp_message_desc gp_message_table[];
@@ -289,6 +287,31 @@ gp_status gp_decode_response(const uint8_t* in, size_t len, gp_response_header* 
                              const gp_layout* body_layout, void* body);
 
 #ifdef __cplusplus
+}
+
+/* The payload struct of each layout, for C++ code that decodes by the message table's layout
+ * (e.g. an event into a std::variant of the event structs). C++ linkage even when this header is
+ * included inside an extern "C" block. */
+extern "C++" {
+template <typename T> const gp_layout& gp_layout_of();
+#define GP_LAYOUT_OF(T) \
+  template <> inline const gp_layout& gp_layout_of<T>() { return T##_layout; }
+GP_LAYOUT_OF(gp_response_header)
+GP_LAYOUT_OF(gp_link_reset)
+GP_LAYOUT_OF(gp_identify_reply)
+GP_LAYOUT_OF(gp_status_reply)
+GP_LAYOUT_OF(gp_config_get_request)
+GP_LAYOUT_OF(gp_config_set_request)
+GP_LAYOUT_OF(gp_config_reply)
+GP_LAYOUT_OF(gp_home_request)
+GP_LAYOUT_OF(gp_move_request)
+GP_LAYOUT_OF(gp_heartbeat)
+GP_LAYOUT_OF(gp_enter_bootloader_request)
+GP_LAYOUT_OF(gp_homed_event)
+GP_LAYOUT_OF(gp_settled_event)
+GP_LAYOUT_OF(gp_triggered_event)
+GP_LAYOUT_OF(gp_fault_event)
+#undef GP_LAYOUT_OF
 }
 #endif
 
