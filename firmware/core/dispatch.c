@@ -28,8 +28,8 @@ static uint8_t gp_state_of(const rig_status* status) {
     case RIG_STATE_HOMING: return GP_STATE_HOMING;
     case RIG_STATE_MOVING: return GP_STATE_MOVING;
     case RIG_STATE_SETTLING: return GP_STATE_SETTLING;
-    case RIG_STATE_IDLE:
-    case RIG_STATE_TRIGGERING: break;
+    case RIG_STATE_TRIGGERING: return GP_STATE_TRIGGERING;
+    case RIG_STATE_IDLE: break;
   }
   for (uint8_t axis = 0; axis < RIG_AXIS_COUNT; ++axis) {
     if (!status->axis[axis].homed) return GP_STATE_UNHOMED;
@@ -82,6 +82,7 @@ static void identify(rig_firmware* fw, gp_identify_reply* reply) {
     reply->soft_limit_min[axis] = cfg->soft_limit_min;
     reply->soft_limit_max[axis] = cfg->soft_limit_max;
   }
+  reply->link_window = RIG_LINK_WINDOW;
 }
 
 static void status(rig_firmware* fw, gp_status_reply* reply) {
@@ -106,6 +107,10 @@ static void status(rig_firmware* fw, gp_status_reply* reply) {
   reply->retransmits = c->retransmits;
   reply->duplicates = c->duplicates;
   reply->out_of_order = c->out_of_order;
+  for (uint8_t axis = 0; axis < RIG_AXIS_COUNT; ++axis) reply->target[axis] = s.axis[axis].target;
+  reply->version_errors = c->version_errors;
+  reply->held = c->held;
+  reply->rx_overruns = fw->rx_overruns;
 }
 
 /* ---- CONFIG_GET / CONFIG_SET ------------------------------------------------------------ */

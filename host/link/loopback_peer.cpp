@@ -3,6 +3,8 @@
 // counters that show whether a command ran twice, and can misbehave on purpose:
 //   --drop P / --corrupt P   lose / flip bytes in both directions with probability P
 //   --protocol-major N       announce protocol version N in IDENTIFY
+//   --protocol-minor N       announce minor version N and send its (shorter) payloads
+//   --message-table-hash H   announce message table hash H (hex) in IDENTIFY
 //   --header-version N       send frames whose header carries version N
 //   --garbage                answer every input with random bytes instead of the protocol
 //   --silent                 read everything, answer nothing
@@ -84,7 +86,7 @@ void close_pty(Pty& p, const std::string& link_path) {
 [[noreturn]] void usage(const char* why) {
   std::fprintf(stderr,
                "goniocal_loopback_peer: %s\nusage: goniocal_loopback_peer [--link PATH] [--drop P] [--corrupt P] "
-               "[--seed N] [--protocol-major N] [--header-version N] [--garbage] [--silent] [--move-ms MS] "
+               "[--seed N] [--protocol-major N] [--protocol-minor N] [--message-table-hash HEX] [--header-version N] [--garbage] [--silent] [--move-ms MS] "
                "[--vanish-after-ms MS] [--return-after-ms MS] [--exit-after-ms MS] [--tcp PORT]\n",
                why);
   std::exit(2);
@@ -103,6 +105,8 @@ Options parse(int argc, char** argv) {
     else if (a == "--corrupt") o.rig.corrupt = std::stod(value());
     else if (a == "--seed") o.rig.seed = static_cast<unsigned>(std::stoul(value()));
     else if (a == "--protocol-major") o.rig.protocol_major = std::stoi(value());
+    else if (a == "--protocol-minor") o.rig.protocol_minor = std::stoi(value());
+    else if (a == "--message-table-hash") o.rig.message_table_hash = std::stol(value(), nullptr, 16);
     else if (a == "--header-version") o.rig.header_version = std::stoi(value());
     else if (a == "--garbage") o.rig.garbage = true;
     else if (a == "--silent") o.rig.silent = true;

@@ -22,6 +22,8 @@ struct RigBehaviour {
   double drop = 0, corrupt = 0;  // per byte, both directions
   unsigned seed = 1;
   int protocol_major = GP_PROTOCOL_VERSION_MAJOR;  // announced in IDENTIFY
+  int protocol_minor = GP_PROTOCOL_VERSION_MINOR;  // announced, and its payloads sent (older: shorter)
+  long message_table_hash = -1;                    // announced in IDENTIFY; -1: this build's
   int header_version = GP_PROTOCOL_VERSION_MAJOR;  // stamped on every frame sent
   bool garbage = false, silent = false;
   long move_ms = 20;  // homing and moves complete after this long
@@ -126,6 +128,11 @@ class LoopbackRig {
     gp_response_header h{seq, status, bad_field};
     uint8_t payload[GP_MAX_PAYLOAD];
     size_t n = gp_encode_response(&h, layout, body, payload, sizeof payload);
+    // An older minor version's payload ends before the fields appended since.
+    if (status == GP_STATUS_OK && layout != nullptr) {
+      n = gp_layout_wire_size(&gp_response_header_layout) +
+          gp_layout_wire_size_for_minor(layout, static_cast<uint8_t>(options_.protocol_minor));
+    }
     gp_link_send(&link_, static_cast<uint8_t>(type | GP_RESPONSE_BIT), payload, n, now_, nullptr);
   }
 
@@ -180,10 +187,11 @@ class LoopbackRig {
   void identify(uint8_t seq) {
     gp_identify_reply id{};
     id.protocol_major = static_cast<uint8_t>(options_.protocol_major);
-    id.protocol_minor = GP_PROTOCOL_VERSION_MINOR;
+    id.protocol_minor = static_cast<uint8_t>(options_.protocol_minor);
     id.axis_count = GP_AXIS_COUNT;
     id.capabilities = GP_CAP_HARDWARE_TRIGGER | GP_CAP_INDEX_HOMING | GP_CAP_EMULATED;
-    id.message_table_hash = gp_message_table_hash();
+    id.message_table_hash = options_.message_table_hash < 0 ? gp_message_table_hash()
+                                                            : static_cast<uint32_t>(options_.message_table_hash);
     id.tick_hz = 1000000;
     std::strncpy(id.firmware_version, "loopback-1", sizeof id.firmware_version);
     std::strncpy(id.build_id, "loopback", sizeof id.build_id);
@@ -194,6 +202,7 @@ class LoopbackRig {
       id.soft_limit_min[a] = soft_min_[a];
       id.soft_limit_max[a] = soft_max_[a];
     }
+    id.link_window = link_.config.tx_slot_count;
     reply(GP_MSG_IDENTIFY, seq, GP_STATUS_OK, 0, &gp_identify_reply_layout, &id);
   }
 

@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cstdio>
 #include <condition_variable>
 #include <cstring>
 #include <deque>
@@ -94,6 +95,7 @@ struct RigLink::State {
   std::map<uint8_t, Pending*> pending;  // by the command frame's seq, current session only
   std::optional<uint8_t> identify_seq;  // the reader's own IDENTIFY after a handshake
   std::optional<gp_identify_reply> identity;
+  std::vector<std::string> warnings;  // each said once (on_warning or stderr)
   std::deque<Event> events;
   std::vector<Event> to_dispatch;
   std::map<int, std::function<void(const Event&)>> subscribers;
@@ -191,7 +193,9 @@ struct RigLink::State {
 
   void on_identify(const gp_response_header& header, const uint8_t* body, size_t len) {
     gp_identify_reply id{};
-    if (header.status != GP_STATUS_OK || gp_decode(&gp_identify_reply_layout, body, len, &id) != GP_STATUS_OK) {
+    // Any 1.x IDENTIFY: the fields of 1.0 at least; later ones only if this peer sends them.
+    if (header.status != GP_STATUS_OK ||
+        gp_decode_for_minor(&gp_identify_reply_layout, 0, body, len, &id, nullptr) != GP_STATUS_OK) {
       lose("the rig answered IDENTIFY with '" + std::string(gp_status_name(header.status)) + "'");
       return;
     }
@@ -207,9 +211,39 @@ struct RigLink::State {
       return;
     }
     identity = id;
+    note_differences(id);
     connection = Connection::ready;
     problem.clear();
     changed.notify_all();
+  }
+
+  // SPEC.md 7: an older minor version or another message table is compatible; say so once.
+  void note_differences(const gp_identify_reply& id) {
+    const std::string versions = "the rig at " + port + " speaks protocol " + std::to_string(id.protocol_major) +
+                                 "." + std::to_string(id.protocol_minor) + ", this host " +
+                                 std::to_string(GP_PROTOCOL_VERSION_MAJOR) + "." +
+                                 std::to_string(GP_PROTOCOL_VERSION_MINOR);
+    if (id.protocol_minor < GP_PROTOCOL_VERSION_MINOR) {
+      warn(versions + ": it reports no axis targets, no link window and fewer link counters (update the firmware)");
+    }
+    if (id.message_table_hash != gp_message_table_hash()) {
+      char hashes[80];
+      std::snprintf(hashes, sizeof hashes, "0x%08X, this host's 0x%08X", static_cast<unsigned>(id.message_table_hash),
+                    static_cast<unsigned>(gp_message_table_hash()));
+      warn("the rig at " + port + " has another message table (hash " + hashes + "; " +
+           (id.protocol_minor == GP_PROTOCOL_VERSION_MINOR ? versions + "): the two builds differ"
+                                                           : versions + ")"));
+    }
+  }
+
+  void warn(const std::string& text) {
+    if (std::find(warnings.begin(), warnings.end(), text) != warnings.end()) return;
+    warnings.push_back(text);
+    if (options.on_warning) {
+      options.on_warning(text);
+    } else {
+      std::fprintf(stderr, "goniocal: warning: %s\n", text.c_str());
+    }
   }
 
   void fail_pending() {
@@ -500,6 +534,11 @@ std::optional<Event> RigLink::wait_event(const std::function<bool(const Event&)>
 void RigLink::clear_events() {
   std::lock_guard lock(state_->mutex);
   state_->events.clear();
+}
+
+std::vector<std::string> RigLink::warnings() const {
+  std::lock_guard lock(state_->mutex);
+  return state_->warnings;
 }
 
 LinkHealth RigLink::health() const {

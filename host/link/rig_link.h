@@ -38,6 +38,9 @@ struct LinkOptions {
   // When nonzero, the reader thread sends HEARTBEAT this often while the link is up, feeding the
   // MCU's watchdog (parameter heartbeat_timeout_ms) without the caller's help.
   std::chrono::milliseconds heartbeat_interval{0};
+  // Told once per connection about a compatible but different rig (an older protocol minor
+  // version, another message table hash: SPEC.md 7). Empty: printed on stderr.
+  std::function<void(const std::string&)> on_warning;
 };
 
 struct Reply {
@@ -114,6 +117,8 @@ class RigLink {
   void clear_events();
 
   LinkHealth health() const;
+  // What the rig's IDENTIFY said that differs from this host (empty when nothing does).
+  std::vector<std::string> warnings() const;
 
   struct State;  // implementation (rig_link.cpp)
 

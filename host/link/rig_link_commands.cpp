@@ -22,8 +22,10 @@ Body typed(RigLink& rig, uint8_t type, const gp_layout* request_layout, const vo
                          "the rig at " + rig.port() + " refused " + name + ": " + gp_status_name(reply.status) + field + hint);
   }
   Body body{};
+  // A peer of an older minor version sends the fields its version has (SPEC.md 7).
+  const uint8_t minor = type == GP_MSG_IDENTIFY ? 0 : rig.identity().protocol_minor;
   if (reply_layout != nullptr &&
-      gp_decode(reply_layout, reply.body.data(), reply.body.size(), &body) != GP_STATUS_OK) {
+      gp_decode_for_minor(reply_layout, minor, reply.body.data(), reply.body.size(), &body, nullptr) != GP_STATUS_OK) {
     throw Error(ErrorKind::communication, "the rig at " + rig.port() + " sent a short reply to " + name);
   }
   return body;

@@ -127,6 +127,7 @@ RigStatus RigClient::status() {
     AxisStatus& axis = s.axes[a];
     axis.commanded_counts = s.raw.commanded[a];
     axis.encoder_counts = s.raw.encoder[a];
+    if (identity_.protocol_minor >= 1) axis.target_counts = s.raw.target[a];
     axis.encoder_deg = counts_to_deg(a, s.raw.encoder[a]);
     axis.homed = (s.raw.axis_flags[a] & GP_AXIS_HOMED) != 0;
     axis.moving = (s.raw.axis_flags[a] & GP_AXIS_MOVING) != 0;

@@ -41,6 +41,7 @@ std::string axis_name(uint8_t axis);  // "psi", "phi", "none"
 
 struct AxisStatus {
   int32_t commanded_counts = 0, encoder_counts = 0;
+  std::optional<int32_t> target_counts;  // protocol 1.1 and later: where the axis was sent
   double encoder_deg = 0;
   bool homed = false, moving = false, settled = false;
 };

@@ -7,7 +7,10 @@
 #include "goniocal/protocol/wire.h"
 
 #define FIELD(type, member, kind, count, unit) \
-  {#member, kind, count, (uint16_t)offsetof(type, member), unit}
+  {#member, kind, count, (uint16_t)offsetof(type, member), unit, 0}
+/* A field appended by minor version `minor` (SPEC.md 7). */
+#define FIELD_SINCE(minor, type, member, kind, count, unit) \
+  {#member, kind, count, (uint16_t)offsetof(type, member), unit, minor}
 #define LAYOUT(type, fields) \
   {#type, fields, (uint8_t)(sizeof(fields) / sizeof (fields)[0]), (uint16_t)sizeof(type)}
 
@@ -33,6 +36,7 @@ static const gp_field identify_fields[] = {
     FIELD(gp_identify_reply, counts_per_rev, GP_U32, GP_AXIS_COUNT, "counts/rev"),
     FIELD(gp_identify_reply, soft_limit_min, GP_I32, GP_AXIS_COUNT, "counts"),
     FIELD(gp_identify_reply, soft_limit_max, GP_I32, GP_AXIS_COUNT, "counts"),
+    FIELD_SINCE(1, gp_identify_reply, link_window, GP_U8, 1, "frames"),
 };
 static const gp_field status_fields[] = {
     FIELD(gp_status_reply, state, GP_U8, 1, "gp_rig_state"),
@@ -48,6 +52,10 @@ static const gp_field status_fields[] = {
     FIELD(gp_status_reply, retransmits, GP_U32, 1, "frames"),
     FIELD(gp_status_reply, duplicates, GP_U32, 1, "frames"),
     FIELD(gp_status_reply, out_of_order, GP_U32, 1, "frames"),
+    FIELD_SINCE(1, gp_status_reply, target, GP_I32, GP_AXIS_COUNT, "counts"),
+    FIELD_SINCE(1, gp_status_reply, version_errors, GP_U32, 1, "frames"),
+    FIELD_SINCE(1, gp_status_reply, held, GP_U32, 1, "frames"),
+    FIELD_SINCE(1, gp_status_reply, rx_overruns, GP_U32, 1, "bytes"),
 };
 static const gp_field config_get_fields[] = {
     FIELD(gp_config_get_request, param, GP_U16, 1, "gp_param_id"),
@@ -159,6 +167,15 @@ size_t gp_field_wire_size(const gp_field* field) {
   return 0;
 }
 
+size_t gp_layout_wire_size_for_minor(const gp_layout* layout, uint8_t minor) {
+  size_t size = 0;
+  if (layout == NULL) return 0;
+  for (uint8_t i = 0; i < layout->field_count; ++i) {
+    if (layout->fields[i].since_minor <= minor) size += gp_field_wire_size(&layout->fields[i]);
+  }
+  return size;
+}
+
 size_t gp_layout_wire_size(const gp_layout* layout) {
   size_t size = 0;
   if (layout == NULL) return 0;
@@ -200,7 +217,7 @@ const char* gp_fault_name(uint8_t cause) {
 }
 
 const char* gp_state_name(uint8_t state) {
-  static const char* const names[] = {"unhomed", "homing", "ready", "moving", "settling", "fault"};
+  static const char* const names[] = {"unhomed", "homing", "ready", "moving", "settling", "fault", "triggering"};
   return state < sizeof names / sizeof names[0] ? names[state] : "unknown state";
 }
 
@@ -311,6 +328,22 @@ gp_status gp_decode(const gp_layout* layout, const uint8_t* in, size_t len, void
     get_field(&layout->fields[i], in + at, (uint8_t*)value);
     at += gp_field_wire_size(&layout->fields[i]);
   }
+  return GP_STATUS_OK;
+}
+
+gp_status gp_decode_for_minor(const gp_layout* layout, uint8_t minor, const uint8_t* in, size_t len,
+                              void* value, uint8_t* fields_decoded) {
+  if (fields_decoded != NULL) *fields_decoded = 0;
+  if (len < gp_layout_wire_size_for_minor(layout, minor)) return GP_STATUS_BAD_LENGTH;
+  if (layout == NULL) return GP_STATUS_OK;
+  memset(value, 0, layout->struct_size);
+  size_t at = 0;
+  uint8_t i = 0;
+  for (; i < layout->field_count && at + gp_field_wire_size(&layout->fields[i]) <= len; ++i) {
+    get_field(&layout->fields[i], in + at, (uint8_t*)value);
+    at += gp_field_wire_size(&layout->fields[i]);
+  }
+  if (fields_decoded != NULL) *fields_decoded = i;
   return GP_STATUS_OK;
 }
 

@@ -54,7 +54,9 @@ static void emit_layout(text_buffer* out, const char* title, const gp_layout* la
   for (uint8_t i = 0; i < layout->field_count; ++i) {
     const gp_field* f = &layout->fields[i];
     int is_array = f->count > 1 || f->kind == GP_TEXT || f->kind == GP_BYTES;
-    emit(out, "| %u | %u | `%s` | %s", (unsigned)offset, (unsigned)(i + 1u), f->name, kind_name(f->kind));
+    emit(out, "| %u | %u | `%s`", (unsigned)offset, (unsigned)(i + 1u), f->name);
+    if (f->since_minor != 0) emit(out, " (since %u.%u)", (unsigned)GP_PROTOCOL_VERSION_MAJOR, (unsigned)f->since_minor);
+    emit(out, " | %s", kind_name(f->kind));
     if (is_array) emit(out, "[%u]", (unsigned)f->count);
     emit(out, " | %s |\n", f->unit);
     offset += gp_field_wire_size(f);

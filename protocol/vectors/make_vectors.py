@@ -22,13 +22,17 @@ LAYOUTS = {
         ("capabilities", "u32", 1), ("message_table_hash", "u32", 1), ("tick_hz", "u32", 1),
         ("firmware_version", "text", 16), ("build_id", "text", 16), ("mcu_id", "bytes", 12),
         ("board_name", "text", 16), ("counts_per_rev", "u32", 2),
-        ("soft_limit_min", "i32", 2), ("soft_limit_max", "i32", 2)],
+        ("soft_limit_min", "i32", 2), ("soft_limit_max", "i32", 2),
+        ("link_window", "u8", 1)],  # since 1.1
     "status_reply": [
         ("state", "u8", 1), ("fault_cause", "u8", 1), ("fault_axis", "u8", 1),
         ("commanded", "i32", 2), ("encoder", "i32", 2), ("axis_flags", "u8", 2),
         ("uptime_ticks", "u64", 1), ("trigger_count", "u32", 1), ("crc_errors", "u32", 1),
         ("framing_errors", "u32", 1), ("retransmits", "u32", 1), ("duplicates", "u32", 1),
-        ("out_of_order", "u32", 1)],
+        ("out_of_order", "u32", 1),
+        # since 1.1
+        ("target", "i32", 2), ("version_errors", "u32", 1), ("held", "u32", 1),
+        ("rx_overruns", "u32", 1)],
     "config_set_request": [("param", "u16", 1), ("value", "i32", 1)],
     "config_reply": [("param", "u16", 1), ("value", "i32", 1)],
     "move_request": [("axis_mask", "u8", 1), ("mode", "u8", 1), ("flags", "u8", 1),
@@ -38,6 +42,8 @@ LAYOUTS = {
                         ("settle_time_ticks", "u32", 1), ("timestamp_ticks", "u64", 1)],
     "fault_event": [("cause", "u8", 1), ("axis", "u8", 1), ("encoder", "i32", 2)],
 }
+# What a 1.0 peer sends: the layouts before the fields appended in 1.1 (SPEC.md 7).
+LAYOUTS["status_reply_1_0"] = LAYOUTS["status_reply"][:13]
 
 
 def cobs_encode(data: bytes) -> bytes:
@@ -92,16 +98,19 @@ def vec(name, header, layout=None, fields=None, response=None):
 
 def main():
     identify = {
-        "protocol_major": 1, "protocol_minor": 0, "axis_count": 2, "capabilities": 0x0B,
-        "message_table_hash": 0x5EDB4B33, "tick_hz": 1000000,
+        "protocol_major": 1, "protocol_minor": 1, "axis_count": 2, "capabilities": 0x0B,
+        "message_table_hash": 0x119747CC, "tick_hz": 1000000,
         "firmware_version": "0.1.0", "build_id": "g1a2b3c4d", "mcu_id": "1f0038000d51353532383931",
         "board_name": "goniocal-f405", "counts_per_rev": [1048576, 1048576],
-        "soft_limit_min": [-524288, -131072], "soft_limit_max": [524288, 131072]}
+        "soft_limit_min": [-524288, -131072], "soft_limit_max": [524288, 131072],
+        "link_window": 8}
     status = {
         "state": 2, "fault_cause": 0, "fault_axis": 255, "commanded": [1000, -2000],
         "encoder": [1001, -1999], "axis_flags": [5, 5], "uptime_ticks": 0x123456789A,
         "trigger_count": 7, "crc_errors": 1, "framing_errors": 2, "retransmits": 3,
-        "duplicates": 0, "out_of_order": 0}
+        "duplicates": 0, "out_of_order": 0, "target": [1000, -2000], "version_errors": 4,
+        "held": 5, "rx_overruns": 6}
+    status_1_0 = {k: status[k] for k, _, _ in LAYOUTS["status_reply_1_0"]}
     vectors = [
         vec("ack", (1, 3, 9, 0x00, 0)),
         vec("link_reset", (1, 0, 0, 0x01, 0), "link_reset", {"nonce": 0xC0FFEE01}),
@@ -110,6 +119,8 @@ def main():
         vec("identify_reply", (1, 0, 1, 0x90, 1), "identify_reply", identify,
             {"request_seq": 0, "status": 0, "bad_field": 0}),
         vec("get_status_reply", (1, 1, 2, 0x91, 1), "status_reply", status,
+            {"request_seq": 1, "status": 0, "bad_field": 0}),
+        vec("get_status_reply_1_0", (1, 1, 2, 0x91, 1), "status_reply_1_0", status_1_0,
             {"request_seq": 1, "status": 0, "bad_field": 0}),
         vec("config_set_request", (1, 2, 2, 0x13, 1), "config_set_request",
             {"param": 0x0002, "value": -5}),

@@ -4,7 +4,7 @@ if(NOT TARGET goniocal_rig OR NOT TARGET goniocal-emulator)
   return()
 endif()
 goniocal_add_gtest(emulator_hil_tests emulator
-  SOURCES hil_test.cpp
+  SOURCES hil_test.cpp window_test.cpp
   LIBS goniocal_rig goniocal_test_support nlohmann_json::nlohmann_json
   TIMEOUT 120)
 target_compile_definitions(emulator_hil_tests PRIVATE GONIOCAL_EMULATOR="$<TARGET_FILE:goniocal-emulator>")

@@ -33,7 +33,10 @@ TEST(Wire, StopCancelsTheMoveNoSettledFollowsAndTheTargetIsWhereItStopped) {
     EXPECT_GT(s.commanded[axis], 0);
     EXPECT_LT(s.commanded[axis], 20 * kCountsPerDeg);
   }
-  // A relative move now starts from where the axes stopped, not from the abandoned target.
+  // The target is where the axes stopped (GET_STATUS since 1.1), and a relative move starts
+  // from there, not from the abandoned target.
+  EXPECT_EQ(s.target[0], s.commanded[0]);
+  EXPECT_EQ(s.target[1], s.commanded[1]);
   const int32_t stopped = s.commanded[0];
   ASSERT_EQ(rig.move(0x1, 1000, 0, true).status, GP_STATUS_OK);
   const auto settled = rig.wait_event(GP_MSG_EVENT_SETTLED);
@@ -51,6 +54,7 @@ TEST(Wire, RelativeMovesAddToTheTargetNotToTheCommandedPosition) {
     ASSERT_TRUE(rig.wait_event(GP_MSG_EVENT_SETTLED));
   }
   const gp_status_reply s = rig.status();
+  EXPECT_EQ(s.target[0], 115003);
   EXPECT_LE(std::abs(s.encoder[0] - 115003), 3) << "within the settle window (3) of 100000 + 3 x 5001";
 }
 
@@ -75,6 +79,7 @@ TEST(Wire, BusyWhileATriggerIsPending) {
   // A long exposure confirmation window and a slow pulse keep the trigger pending a while.
   ASSERT_EQ(rig.config_set(GP_PARAM_NATIVE_ID(GP_CONFIG_TRIGGER_DELAY, 0), 200000).status, GP_STATUS_OK);
   ASSERT_EQ(rig.request(GP_MSG_TRIGGER).status, GP_STATUS_OK);
+  EXPECT_EQ(rig.status().state, GP_STATE_TRIGGERING) << "since 1.1; 1.0 said ready";
   EXPECT_EQ(rig.request(GP_MSG_TRIGGER).status, GP_STATUS_BUSY);
   EXPECT_EQ(rig.home(0x1).status, GP_STATUS_BUSY);
   EXPECT_EQ(rig.move(0x1, 1000, 0).status, GP_STATUS_BUSY);
@@ -82,7 +87,24 @@ TEST(Wire, BusyWhileATriggerIsPending) {
   ASSERT_TRUE(triggered);
   const auto t = WireRig::decode<gp_triggered_event>(gp_triggered_event_layout, triggered->payload);
   EXPECT_EQ(t.trigger_count, 1u);
+  EXPECT_EQ(rig.status().state, GP_STATE_READY);
   EXPECT_EQ(rig.move(0x1, 1000, 0).status, GP_STATUS_OK);
+}
+
+TEST(Wire, IdentifyReportsTheLinkWindowAndStatusTheCountersSpecSection5Lists) {
+  WireRig rig;
+  const WireReply r = rig.request(GP_MSG_IDENTIFY);
+  const auto id = WireRig::decode<gp_identify_reply>(gp_identify_reply_layout, r.body);
+  EXPECT_EQ(id.protocol_minor, GP_PROTOCOL_VERSION_MINOR);
+  EXPECT_EQ(id.link_window, RIG_LINK_WINDOW);
+  EXPECT_EQ(id.message_table_hash, gp_message_table_hash());
+  rig.fw.rx_overruns = 7;  // what rig_isr_serial_rx counts when its ring is full
+  rig.fw.link.counters.held = 5;
+  rig.fw.link.counters.version_errors = 3;
+  const gp_status_reply s = rig.status();
+  EXPECT_EQ(s.rx_overruns, 7u);
+  EXPECT_EQ(s.held, 5u);
+  EXPECT_EQ(s.version_errors, 3u);
 }
 
 TEST(Wire, ConfigSetOfBothAxesIsAllOrNothing) {

@@ -5,6 +5,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <cstdio>
 #include <filesystem>
 #include <thread>
 
@@ -172,7 +173,53 @@ TEST(RigLink, RefusesAnotherProtocolVersionInIdentify) {
   PeerProcess peer({"--protocol-major", "2"});
   std::string message;
   EXPECT_EQ(kind_of_open_failure(peer.pty(), &message), ErrorKind::incompatible);
-  EXPECT_NE(message.find("speaks protocol version 2.0, this host speaks 1.0"), std::string::npos) << message;
+  const std::string minor = std::to_string(GP_PROTOCOL_VERSION_MINOR);
+  EXPECT_NE(message.find("speaks protocol version 2." + minor + ", this host speaks 1." + minor), std::string::npos)
+      << message;
+}
+
+TEST(RigLink, WarnsOnceWhenTheRigSpeaksAnOlderMinorVersionAndDecodesItsShorterReplies) {
+  PeerProcess peer({"--protocol-minor", "0"});
+  std::vector<std::string> warnings;
+  LinkOptions options = fast_options();
+  options.on_warning = [&warnings](const std::string& w) { warnings.push_back(w); };
+  auto rig = RigLink::open(peer.pty(), options);
+  EXPECT_EQ(rig->identity().protocol_minor, 0);
+  EXPECT_EQ(rig->identity().link_window, 0) << "1.0 sends no link_window (this peer's is 8)";
+  gp_status_reply s = rig->get_status();  // 53 bytes, not 73: accepted from a 1.0 rig
+  EXPECT_EQ(s.state, GP_STATE_UNHOMED);
+  EXPECT_EQ(s.target[0], 0);
+  (void)rig->identify();  // a second IDENTIFY is no second warning
+  ASSERT_EQ(warnings.size(), 2u) << "minor version and (therefore) message table";
+  EXPECT_NE(warnings[0].find("speaks protocol 1.0, this host 1." + std::to_string(GP_PROTOCOL_VERSION_MINOR)),
+            std::string::npos)
+      << warnings[0];
+  EXPECT_NE(warnings[0].find("no axis targets"), std::string::npos) << warnings[0];
+  EXPECT_EQ(rig->warnings(), warnings);
+}
+
+TEST(RigLink, WarnsWhenTheMessageTableHashDiffersAndNamesBothHashes) {
+  PeerProcess peer({"--message-table-hash", "12ab34cd"});
+  std::vector<std::string> warnings;
+  LinkOptions options = fast_options();
+  options.on_warning = [&warnings](const std::string& w) { warnings.push_back(w); };
+  auto rig = RigLink::open(peer.pty(), options);
+  ASSERT_EQ(warnings.size(), 1u);
+  EXPECT_NE(warnings[0].find("hash 0x12AB34CD"), std::string::npos) << warnings[0];
+  char own[16];
+  std::snprintf(own, sizeof own, "0x%08X", static_cast<unsigned>(gp_message_table_hash()));
+  EXPECT_NE(warnings[0].find(own), std::string::npos) << warnings[0];
+  EXPECT_EQ(rig->get_status().state, GP_STATE_UNHOMED) << "a warning, not a refusal";
+}
+
+TEST(RigLink, NoWarningForTheSameBuild) {
+  PeerProcess peer({});
+  std::vector<std::string> warnings;
+  LinkOptions options = fast_options();
+  options.on_warning = [&warnings](const std::string& w) { warnings.push_back(w); };
+  auto rig = RigLink::open(peer.pty(), options);
+  EXPECT_TRUE(warnings.empty());
+  EXPECT_EQ(rig->identity().link_window, 8);
 }
 
 TEST(RigLink, RefusesAnotherProtocolVersionInFrames) {

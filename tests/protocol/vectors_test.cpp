@@ -117,6 +117,7 @@ TEST(Vectors, EveryMessageDecodesAndReencodes) {
   for (const json& v : vectors) {
     const std::string name = v.at("name");
     SCOPED_TRACE(name);
+    if (v.at("layout") == "status_reply_1_0") continue;  // an older peer's payload: the next test
     auto encoded = from_hex(v.at("frame"));
     auto payload = from_hex(v.at("payload"));
 
@@ -173,6 +174,34 @@ TEST(Vectors, EveryMessageDecodesAndReencodes) {
     frame_again.resize(n);
     EXPECT_EQ(frame_again, encoded);
   }
+}
+
+TEST(Vectors, AStatusReplyOfA1_0PeerDecodesByItsMinorVersion) {
+  for (const json& v : load_vectors()) {
+    if (v.at("name") != "get_status_reply_1_0") continue;
+    const auto payload = from_hex(v.at("payload"));
+    const uint8_t* body = payload.data() + 3;
+    const size_t len = payload.size() - 3;
+    alignas(8) uint8_t decoded[sizeof(gp_status_reply)];
+    EXPECT_EQ(len, gp_layout_wire_size_for_minor(&gp_status_reply_layout, 0));
+    EXPECT_LT(len, gp_layout_wire_size(&gp_status_reply_layout));
+    EXPECT_EQ(gp_decode(&gp_status_reply_layout, body, len, decoded), GP_STATUS_BAD_LENGTH) << "as a 1.1 payload";
+    uint8_t fields = 0;
+    ASSERT_EQ(gp_decode_for_minor(&gp_status_reply_layout, 0, body, len, decoded, &fields), GP_STATUS_OK);
+    EXPECT_EQ(fields, 13);
+    gp_layout prefix = gp_status_reply_layout;
+    prefix.field_count = fields;
+    expect_fields_equal(prefix, decoded, v.at("fields"), "get_status_reply_1_0");
+    gp_status_reply s;
+    std::memcpy(&s, decoded, sizeof s);
+    EXPECT_EQ(s.target[0], 0) << "absent fields are zeroed";
+    EXPECT_EQ(s.rx_overruns, 0u);
+    EXPECT_EQ(gp_decode_for_minor(&gp_status_reply_layout, 1, body, len, decoded, nullptr), GP_STATUS_BAD_LENGTH)
+        << "a 1.1 peer must send the 1.1 fields";
+    EXPECT_EQ(gp_decode_for_minor(&gp_status_reply_layout, 0, body, len - 1, decoded, nullptr), GP_STATUS_BAD_LENGTH);
+    return;
+  }
+  FAIL() << "no get_status_reply_1_0 vector";
 }
 
 TEST(Vectors, IdentifyVectorCarriesThisBuildsMessageTableHash) {

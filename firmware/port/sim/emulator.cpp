@@ -15,6 +15,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <deque>
 #include <map>
 #include <future>
 #include <mutex>
@@ -36,6 +37,10 @@ namespace {
 constexpr uint32_t kPollEveryTicks = 100;        // the firmware's main loop: every 100 us
 constexpr uint64_t kMaxChunkTicks = 2000;        // virtual time per loop turn, at most
 constexpr uint64_t kTicksPerStepTick = SIM_TICK_HZ / SIM_STEP_TICK_HZ;
+// Bytes from the host reach the firmware's 512-byte receive ring at most this many between two
+// of its polls (the poll empties the ring), so no write of any size overruns it (SPEC.md 5.3).
+constexpr size_t kUartBytesPerPoll = 256;
+constexpr size_t kUartQueueLimit = 65536;  // beyond this the pty/socket is left unread: backpressure
 
 double real_seconds() {
   using clock = std::chrono::steady_clock;
@@ -81,6 +86,7 @@ struct Emulator::Impl {
   std::map<std::string, uint64_t> injected;
   // The frame under way in each direction (bytes after the last 0x00), for link-duplicate.
   std::vector<uint8_t> frame_to_host, frame_to_firmware;
+  std::deque<uint8_t> uart_rx;  // host bytes on their way into the firmware's receive ring
   uint64_t last_rx_tick = 0;    // virtual time the firmware last heard a byte from the host
   uint64_t last_command_tick = 0;  // ... and a whole command (a reliable frame: what feeds its heartbeat)
   gp_decoder host_frames{};
@@ -116,6 +122,7 @@ struct Emulator::Impl {
       if (chip->booted_board()) board.info.board = chip->booted_board();
     }
     board.reset_cause = cause;
+    uart_rx.clear();  // a reset MCU's receive ring starts empty
     rig_firmware_init(&board.port);
   }
 
@@ -287,7 +294,7 @@ struct Emulator::Impl {
               (frame.header.flags & GP_FLAG_RELIABLE)) {
             last_command_tick = board.now;
           }
-          rig_isr_serial_rx(b);
+          uart_rx.push_back(b);
         });
       }
     }
@@ -296,7 +303,7 @@ struct Emulator::Impl {
   void service_io() {
     uint8_t buf[512];
     if (pty_master >= 0) {
-      for (;;) {
+      while (uart_rx.size() < kUartQueueLimit) {
         ssize_t n = ::read(pty_master, buf, sizeof buf);
         if (n <= 0) break;
         feed_firmware(buf, static_cast<size_t>(n));
@@ -307,7 +314,7 @@ struct Emulator::Impl {
       if (tcp_client >= 0) set_nonblocking(tcp_client);
     }
     if (tcp_client >= 0) {
-      for (;;) {
+      while (uart_rx.size() < kUartQueueLimit) {
         ssize_t n = ::recv(tcp_client, buf, sizeof buf, 0);
         if (n == 0 || (n < 0 && errno != EAGAIN && errno != EWOULDBLOCK)) {
           ::close(tcp_client);
@@ -452,6 +459,7 @@ struct Emulator::Impl {
         boot_from_flash(cause);
       } else {
         board.reset_cause = cause;
+        uart_rx.clear();
         rig_firmware_init(&board.port);
       }
     } else if (verb == "status") {
@@ -501,7 +509,13 @@ struct Emulator::Impl {
       const int64_t steps = board.axis[0].motor_steps + board.axis[1].motor_steps;
       sim_board_tick(&board);
       if (board.axis[0].motor_steps + board.axis[1].motor_steps != steps) last_step_tick = board.now;
-      if (board.now % kPollEveryTicks == 0 && firmware_running()) rig_firmware_poll();
+      if (board.now % kPollEveryTicks == 0 && firmware_running()) {
+        for (size_t i = 0; i < kUartBytesPerPoll && !uart_rx.empty(); ++i) {
+          rig_isr_serial_rx(uart_rx.front());
+          uart_rx.pop_front();
+        }
+        rig_firmware_poll();
+      }
     }
     now_ticks = board.now;
   }

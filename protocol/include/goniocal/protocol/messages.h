@@ -70,7 +70,8 @@ typedef enum gp_rig_state {
   GP_STATE_READY = 2,   /* all axes homed, idle */
   GP_STATE_MOVING = 3,
   GP_STATE_SETTLING = 4, /* motion done, waiting for the encoders to stay in the settle window */
-  GP_STATE_FAULT = 5     /* motors disabled until CLEAR_FAULT */
+  GP_STATE_FAULT = 5,    /* motors disabled until CLEAR_FAULT */
+  GP_STATE_TRIGGERING = 6 /* since 1.1: a trigger pulse or its exposure confirmation is pending */
 } gp_rig_state;
 
 typedef enum gp_fault_cause {
@@ -133,6 +134,7 @@ typedef struct gp_identify_reply {
   uint32_t counts_per_rev[GP_AXIS_COUNT];
   int32_t soft_limit_min[GP_AXIS_COUNT];
   int32_t soft_limit_max[GP_AXIS_COUNT];
+  uint8_t link_window; /* since 1.1: the MCU's transmit window (SPEC.md 5.3) */
 } gp_identify_reply;
 
 typedef struct gp_status_reply {
@@ -149,6 +151,10 @@ typedef struct gp_status_reply {
   uint32_t retransmits;
   uint32_t duplicates;
   uint32_t out_of_order;
+  int32_t target[GP_AXIS_COUNT]; /* since 1.1: each axis' target (SPEC.md 6.5), counts */
+  uint32_t version_errors;       /* since 1.1 */
+  uint32_t held;                 /* since 1.1: frames not accepted while the MCU's window was full */
+  uint32_t rx_overruns;          /* since 1.1: received bytes dropped, the receive ring full */
 } gp_status_reply;
 
 typedef struct gp_config_get_request {
@@ -218,6 +224,7 @@ typedef struct gp_field {
   uint8_t count;  /* array length for numbers, byte length for GP_TEXT/GP_BYTES */
   uint16_t offset; /* offsetof in the C struct */
   const char* unit;
+  uint8_t since_minor; /* the minor protocol version that appended it (0: in 1.0) */
 } gp_field;
 
 /* A payload layout: a C struct and its wire fields. */
@@ -278,6 +285,12 @@ uint32_t gp_message_table_hash(void);
  * version); returns GP_STATUS_OK or GP_STATUS_BAD_LENGTH. A NULL layout is the empty payload. */
 size_t gp_encode(const gp_layout* layout, const void* value, uint8_t* out, size_t cap);
 gp_status gp_decode(const gp_layout* layout, const uint8_t* in, size_t len, void* value);
+/* Decoding what a peer of minor version `minor` sent (SPEC.md 7): the fields appended after it
+ * may be missing. Needs the fields of that minor version (else BAD_LENGTH); decodes every field
+ * that is there in full and zeroes the rest; *fields_decoded (may be NULL) gets their number. */
+size_t gp_layout_wire_size_for_minor(const gp_layout* layout, uint8_t minor);
+gp_status gp_decode_for_minor(const gp_layout* layout, uint8_t minor, const uint8_t* in, size_t len,
+                              void* value, uint8_t* fields_decoded);
 
 /* Response helpers: header then body (body ignored unless status is OK). */
 size_t gp_encode_response(const gp_response_header* header, const gp_layout* body_layout,

@@ -13,7 +13,7 @@ extern "C" {
 /* Protocol version carried in every frame header. A peer with another major version is refused;
  * minor versions only ever append fields to payloads (receivers ignore trailing bytes). */
 #define GP_PROTOCOL_VERSION_MAJOR 1u
-#define GP_PROTOCOL_VERSION_MINOR 0u
+#define GP_PROTOCOL_VERSION_MINOR 1u
 
 #define GP_HEADER_SIZE 5u   /* version, seq, ack, type, flags */
 #define GP_CRC_SIZE 4u      /* CRC-32 (IEEE), little-endian */
