@@ -25,6 +25,13 @@ LinkOptions fast_options() {
   return o;
 }
 
+// fast_options() that collect the link's warnings instead of printing them.
+LinkOptions collecting_warnings(std::vector<std::string>& warnings) {
+  LinkOptions o = fast_options();
+  o.on_warning = [&warnings](const std::string& w) { warnings.push_back(w); };
+  return o;
+}
+
 ErrorKind kind_of_open_failure(const std::string& port, std::string* message, LinkOptions options = fast_options()) {
   try {
     RigLink::open(port, options);
@@ -181,9 +188,7 @@ TEST(RigLink, RefusesAnotherProtocolVersionInIdentify) {
 TEST(RigLink, WarnsOnceWhenTheRigSpeaksAnOlderMinorVersionAndDecodesItsShorterReplies) {
   PeerProcess peer({"--protocol-minor", "0"});
   std::vector<std::string> warnings;
-  LinkOptions options = fast_options();
-  options.on_warning = [&warnings](const std::string& w) { warnings.push_back(w); };
-  auto rig = RigLink::open(peer.pty(), options);
+  auto rig = RigLink::open(peer.pty(), collecting_warnings(warnings));
   EXPECT_EQ(rig->identity().protocol_minor, 0);
   EXPECT_EQ(rig->identity().link_window, 0) << "1.0 sends no link_window (this peer's is 8)";
   gp_status_reply s = rig->get_status();  // 53 bytes, not 73: accepted from a 1.0 rig
@@ -201,9 +206,7 @@ TEST(RigLink, WarnsOnceWhenTheRigSpeaksAnOlderMinorVersionAndDecodesItsShorterRe
 TEST(RigLink, WarnsWhenTheMessageTableHashDiffersAndNamesBothHashes) {
   PeerProcess peer({"--message-table-hash", "12ab34cd"});
   std::vector<std::string> warnings;
-  LinkOptions options = fast_options();
-  options.on_warning = [&warnings](const std::string& w) { warnings.push_back(w); };
-  auto rig = RigLink::open(peer.pty(), options);
+  auto rig = RigLink::open(peer.pty(), collecting_warnings(warnings));
   ASSERT_EQ(warnings.size(), 1u);
   EXPECT_NE(warnings[0].find("hash 0x12AB34CD"), std::string::npos) << warnings[0];
   char own[16];
@@ -215,9 +218,7 @@ TEST(RigLink, WarnsWhenTheMessageTableHashDiffersAndNamesBothHashes) {
 TEST(RigLink, NoWarningForTheSameBuild) {
   PeerProcess peer({});
   std::vector<std::string> warnings;
-  LinkOptions options = fast_options();
-  options.on_warning = [&warnings](const std::string& w) { warnings.push_back(w); };
-  auto rig = RigLink::open(peer.pty(), options);
+  auto rig = RigLink::open(peer.pty(), collecting_warnings(warnings));
   EXPECT_TRUE(warnings.empty());
   EXPECT_EQ(rig->identity().link_window, 8);
 }
