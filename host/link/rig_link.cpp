@@ -16,6 +16,8 @@
 #include <random>
 #include <thread>
 
+#include "io/verbosity.h"
+
 namespace goniocal::link {
 namespace {
 
@@ -242,7 +244,7 @@ struct RigLink::State {
     if (options.on_warning) {
       options.on_warning(text);
     } else {
-      std::fprintf(stderr, "goniocal: warning: %s\n", text.c_str());
+      io::info("warning: %s", text.c_str());  // "goniocal: warning: ..." unless -q
     }
   }
 

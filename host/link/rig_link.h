@@ -39,7 +39,8 @@ struct LinkOptions {
   // MCU's watchdog (parameter heartbeat_timeout_ms) without the caller's help.
   std::chrono::milliseconds heartbeat_interval{0};
   // Told once per connection about a compatible but different rig (an older protocol minor
-  // version, another message table hash: SPEC.md 7). Empty: printed on stderr.
+  // version, another message table hash: SPEC.md 7); runs on the reader thread with the link
+  // locked, so it must not call into the link. Empty: io::info ("goniocal: warning: ...").
   std::function<void(const std::string&)> on_warning;
 };
 
