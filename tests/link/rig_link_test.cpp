@@ -195,7 +195,7 @@ TEST(RigLink, WarnsOnceWhenTheRigSpeaksAnOlderMinorVersionAndDecodesItsShorterRe
   EXPECT_EQ(s.state, GP_STATE_UNHOMED);
   EXPECT_EQ(s.target[0], 0);
   (void)rig->identify();  // a second IDENTIFY is no second warning
-  ASSERT_EQ(warnings.size(), 2u) << "minor version and (therefore) message table";
+  ASSERT_EQ(warnings.size(), 1u) << "the minor version (this peer announces this build's table hash)";
   EXPECT_NE(warnings[0].find("speaks protocol 1.0, this host 1." + std::to_string(GP_PROTOCOL_VERSION_MINOR)),
             std::string::npos)
       << warnings[0];
