@@ -56,7 +56,7 @@ case "$case_name" in
   info)
     start_peer
     expect 0 'board +loopback-peer' "$goniocal" rig info --port "$pty"
-    expect 0 'protocol +1\.0' "$goniocal" rig info --port "$pty"
+    expect 0 'protocol +1\.1' "$goniocal" rig info --port "$pty"
     expect 0 '"board": "loopback-peer"' "$goniocal" rig info --port "$pty" --json
     [[ $(json_field "$work/out" "d['identity']['axes'][0]['counts_per_rev']") == 1048576 ]] || fail "counts_per_rev"
     [[ $(json_field "$work/out" "d['identity']['message_table_matches']") == True ]] || fail "message table hash"
@@ -115,7 +115,7 @@ case "$case_name" in
     ;;
   incompatible)
     start_peer --protocol-major 2
-    expect 6 'speaks protocol version 2\.0, this host speaks 1\.0' "$goniocal" rig info --port "$pty"
+    expect 6 'speaks protocol version 2\.1, this host speaks 1\.1' "$goniocal" rig info --port "$pty"
     stop "$peer_pid"; peer_pid=""
     start_peer --header-version 7
     expect 6 'protocol version 7' "$goniocal" rig info --port "$pty" --json
