@@ -65,7 +65,7 @@ TEST(RigLink, RefusedCommandNamesStatusAndField) {
     FAIL() << "MOVE before HOME was accepted";
   } catch (const CommandRefused& e) {
     EXPECT_EQ(e.status(), GP_STATUS_NOT_HOMED);
-    EXPECT_EQ(e.kind(), ErrorKind::bad_input);
+    EXPECT_EQ(e.kind(), ErrorKind::rig_fault);  // a rig condition (exit 7, "home first"), not bad data
   }
   try {
     rig->config_set(GP_PARAM_SETTLE_TIME_MS, -1);
