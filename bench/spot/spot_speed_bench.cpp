@@ -1,7 +1,7 @@
-// Spot centroiding speed: full-frame search and ROI centroid at 2048x2048 Mono8/Mono16 against a
-// plain cv::moments pass over the frame; frames per second through the pipeline; and the same
+// Spot centroiding speed: full-frame search and ROI centroid at 2048x2048 Mono8/Mono16 against
+// one cv::sum pass over the frame, on fresh seeded random scenes; frames per second through the pipeline; and the same
 // through Aravis's fake GigE camera on loopback (software trigger to spot result).
-//   bench_spot_speed [--no-aravis]
+//   bench_spot_speed [--no-aravis | --frames-only] [--seed N] [--scenes N]
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <cstring>
 #include <functional>
+#include <random>
 #include <string>
 #include <thread>
 #include <vector>
@@ -35,16 +36,18 @@ double median_ms(int runs, const std::function<void()>& f) {
   return t[t.size() / 2];
 }
 
-cv::Mat frame_2048(int bits, double u, double v, std::uint64_t seed) {
+cv::Mat frame_2048(int bits, double u, double v, std::uint64_t seed, double sigma = 2.0, double peak_scale = 1.0,
+                   double slope_u = -1, double slope_v = 0) {
   vision::SpotScene scene;
   scene.width = scene.height = 2048;
   scene.bits = bits;
   scene.full_scale = bits == 8 ? 255 : 4095;
   scene.background = bits == 8 ? 20 : 300;
-  scene.slope_u = bits == 8 ? 0.002 : 0.03;
+  scene.slope_u = slope_u >= 0 ? slope_u : bits == 8 ? 0.002 : 0.03;
+  scene.slope_v = slope_v;
   scene.read_noise = bits == 8 ? 1.5 : 20;
-  const double peak = bits == 8 ? 150 : 2500;
-  scene.spots = {{u, v, peak * 2 * M_PI * 2.0 * 2.0, 2.0, vision::SpotShape::gaussian}};
+  const double peak = (bits == 8 ? 150 : 2500) * peak_scale;
+  scene.spots = {{u, v, peak * 2 * M_PI * sigma * sigma, sigma, vision::SpotShape::gaussian}};
   scene.seed = seed;
   return vision::render_spot_image(scene);
 }
@@ -80,21 +83,64 @@ class MemoryCamera final : public camera::Camera {
   std::uint64_t next_ = 0;
 };
 
-void bench_frames() {
+// Fresh random scenes (seeded, the seed printed): spot centre anywhere at least 64 px inside,
+// sigma 1-2.5 px, peak 0.5-1x of the nominal, background slopes up to 0.005 (8-bit) / 0.05 DN/px.
+// Per scene: median of 11 full-frame calls, of 11 cv::sum passes over the same frame (the
+// baseline: one pass over every pixel) and of 201 ROI calls predicted 0-3 px off.
+void bench_frames(std::uint64_t seed, int scenes) {
+  std::printf("# frames: %d random scenes per format, seed %llu\n", scenes, (unsigned long long)seed);
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> where(64.0, 2048.0 - 64.0), sigma(1.0, 2.5), scale(0.5, 1.0), off(-3.0, 3.0),
+      slope(-1.0, 1.0);
   for (int bits : {8, 16}) {
-    const cv::Mat image = frame_2048(bits, 1021.37, 987.62, 5);
-    vision::SpotOptions options;
-    options.full_scale = bits == 8 ? 255 : 4095;
-    const double moments = median_ms(11, [&] { volatile double m = cv::moments(image).m10; (void)m; });
-    const double full = median_ms(11, [&] { vision::find_spot(image, options); });
-    vision::SpotOptions roi = options;
-    roi.predicted = cv::Point2d(1019.0, 990.0);
-    const double near = median_ms(201, [&] { vision::find_spot(image, roi); });
-    const vision::SpotResult check = vision::find_spot(image, roi);
-    std::printf("2048x2048 %-6s full-frame find_spot %8.2f ms | cv::moments(frame) %7.2f ms (ratio %.1f) | "
-                "ROI(r=32) find_spot %6.3f ms (%.0fx faster than full) | u err %+.4f\n",
-                bits == 8 ? "Mono8" : "Mono16", full, moments, full / moments, near, full / near, check.u - 1021.37);
+    std::vector<double> full_ms, sum_ms, roi_ms, ratio, roi_ratio, err_full, err_roi;
+    for (int k = 0; k < scenes; ++k) {
+      const double u = where(rng), v = where(rng), s = sigma(rng), p = scale(rng);
+      const double su = std::abs(slope(rng)) * (bits == 8 ? 0.005 : 0.05), sv = slope(rng) * (bits == 8 ? 0.005 : 0.05);
+      const cv::Mat image = frame_2048(bits, u, v, rng(), s, p, su, sv);
+      vision::SpotOptions options;
+      options.full_scale = bits == 8 ? 255 : 4095;
+      const double pass = median_ms(11, [&] { volatile double m = cv::sum(image)[0]; (void)m; });
+      const double full = median_ms(11, [&] { vision::find_spot(image, options); });
+      vision::SpotOptions roi = options;
+      roi.predicted = cv::Point2d(u + off(rng), v + off(rng));
+      const double near = median_ms(201, [&] { vision::find_spot(image, roi); });
+      const vision::SpotResult a = vision::find_spot(image, options), b = vision::find_spot(image, roi);
+      full_ms.push_back(full);
+      sum_ms.push_back(pass);
+      roi_ms.push_back(near);
+      ratio.push_back(full / pass);
+      roi_ratio.push_back(full / near);
+      err_full.push_back(std::hypot(a.u - u, a.v - v));
+      err_roi.push_back(std::hypot(b.u - u, b.v - v));
+    }
+    auto median = [](std::vector<double> x) {
+      std::sort(x.begin(), x.end());
+      return x[x.size() / 2];
+    };
+    auto worst = [](const std::vector<double>& x) { return *std::max_element(x.begin(), x.end()); };
+    std::printf("2048x2048 %-6s full-frame find_spot %7.3f ms | cv::sum(frame) %6.3f ms | full / sum median %5.2f "
+                "(worst %5.2f) | ROI(r=32) %6.4f ms (1/%.0f of full) | |error| full max %.4f px, ROI max %.4f px\n",
+                bits == 8 ? "Mono8" : "Mono16", median(full_ms), median(sum_ms), median(ratio), worst(ratio),
+                median(roi_ms), median(roi_ratio), worst(err_full), worst(err_roi));
   }
+}
+
+// --profile full8|full16|roi8|roi16: one scene, find_spot in a loop for 10 s (for perf record).
+int profile_loop(const std::string& what, std::uint64_t seed) {
+  const int bits = what.back() == '6' ? 16 : 8;
+  const cv::Mat image = frame_2048(bits, 1021.37, 987.62, seed);
+  vision::SpotOptions options;
+  options.full_scale = bits == 8 ? 255 : 4095;
+  if (what.rfind("roi", 0) == 0) options.predicted = cv::Point2d(1019.0, 990.0);
+  long calls = 0;
+  const auto start = Clock::now();
+  while (Clock::now() - start < std::chrono::seconds(10)) {
+    vision::find_spot(image, options);
+    ++calls;
+  }
+  std::printf("%s: %ld calls, %.4f ms each\n", what.c_str(), calls, 1e4 / double(calls));
+  return 0;
 }
 
 void bench_pipeline() {
@@ -183,9 +229,25 @@ void bench_aravis(int width, int height) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  const bool aravis = !(argc > 1 && std::strcmp(argv[1], "--no-aravis") == 0);
-  bench_frames();
-  bench_pipeline();
+  bool aravis = true, pipeline = true;
+  std::uint64_t seed = std::random_device{}();
+  int scenes = 9;
+  std::string profile;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--no-aravis") aravis = false;
+    else if (a == "--frames-only") aravis = pipeline = false;
+    else if (a == "--seed" && i + 1 < argc) seed = std::strtoull(argv[++i], nullptr, 10);
+    else if (a == "--scenes" && i + 1 < argc) scenes = std::max(1, std::atoi(argv[++i]));
+    else if (a == "--profile" && i + 1 < argc) profile = argv[++i];
+    else {
+      std::fprintf(stderr, "usage: bench_spot_speed [--no-aravis | --frames-only] [--seed N] [--scenes N]\n");
+      return 2;
+    }
+  }
+  if (!profile.empty()) return profile_loop(profile, seed);
+  bench_frames(seed, scenes);
+  if (pipeline) bench_pipeline();
   if (aravis) {
     bench_aravis(640, 480);
     bench_aravis(2048, 2048);

@@ -20,10 +20,11 @@ double median_of(std::vector<float>& values) {
 
 template <typename T>
 std::vector<TileMedian> tile_medians(const cv::Mat& region) {
-  // Tiles of ~1/32 of the shorter side (at least 8 px) so that a spot spoils few of them; large
-  // tiles are subsampled to at most 256 pixels each, plenty for a median.
-  const int tile = std::max(8, std::min(region.cols, region.rows) / 32);
-  const int step = std::max(1, tile / 16);  // at most 16x16 samples per tile
+  // Tiles of 8 px (an ROI's: up to 256 px a side) to 1/16 of the shorter side, so that a spot
+  // spoils few of them; large tiles are subsampled to 8x8 pixels: the plane is fitted to up to 256
+  // tile medians, so it is known far better than one median of 64.
+  const int tile = std::max(8, std::min(region.cols, region.rows) / 16);
+  const int step = std::max(1, tile / 8);
   std::vector<TileMedian> medians;
   std::vector<float> values;
   for (int y0 = 0; y0 < region.rows; y0 += tile) {
@@ -59,11 +60,14 @@ Eigen::Vector3d fit_plane(const std::vector<TileMedian>& tiles, const std::vecto
 template <typename T>
 double neighbour_difference_noise(const cv::Mat& region) {
   if (region.cols < 2) return 0.0;
-  const int row_step = std::max(1, region.rows / 64);  // ~64 rows: 10^5 differences at 2048 px
+  // ~64 rows and ~256 differences per row (every difference of an ROI): ~16,000 at 2048 px,
+  // which fix the noise to 0.6 %.
+  const int row_step = std::max(1, region.rows / 64), col_step = std::max(1, (region.cols - 1) / 256);
   std::vector<float> diffs;
+  diffs.reserve(std::size_t((region.rows + row_step - 1) / row_step) * std::size_t((region.cols - 1 + col_step - 1) / col_step));
   for (int y = 0; y < region.rows; y += row_step) {
     const T* row = region.ptr<T>(y);
-    for (int x = 0; x + 1 < region.cols; ++x) diffs.push_back(float(row[x + 1]) - float(row[x]));
+    for (int x = 0; x + 1 < region.cols; x += col_step) diffs.push_back(float(row[x + 1]) - float(row[x]));
   }
   std::vector<float> magnitudes(diffs.size());
   std::transform(diffs.begin(), diffs.end(), magnitudes.begin(), [](float d) { return std::abs(d); });

@@ -2,21 +2,63 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <cstring>
+#include <opencv2/core/hal/intrin.hpp>
 #include <numeric>
 #include <unordered_map>
 
 namespace goniocal::vision {
 namespace {
 
+// The brightest pixel of the block rows [y0, y1) x columns [x0, x0 + n): each pixel is read once,
+// 16 bytes at a time.
+template <typename T>
+T block_max(const cv::Mat& raw, int y0, int y1, int x0, int n) {
+  T best = 0;
+  int x = 0;
+#if CV_SIMD128
+  constexpr int lanes = 16 / int(sizeof(T));
+  if (n >= lanes) {
+    auto m = cv::v_load(raw.ptr<T>(y0) + x0);
+    for (int y = y0; y < y1; ++y) {
+      const T* row = raw.ptr<T>(y) + x0;
+      for (int i = 0; i + lanes <= n; i += lanes) m = cv::v_max(m, cv::v_load(row + i));
+    }
+    best = T(cv::v_reduce_max(m));
+    x = n - n % lanes;
+  }
+#endif
+  for (int y = y0; y < y1; ++y) {
+    const T* row = raw.ptr<T>(y) + x0;
+    for (int i = x; i < n; ++i) best = std::max(best, row[i]);
+  }
+  return best;
+}
+
+// Pixels above the plane + threshold, in ascending y * cols + x. The frame is read once in
+// blocks of 8 rows x 32 columns; only a block whose brightest pixel clears the plane's lowest
+// point in it (a corner: the plane is linear) is looked at pixel by pixel.
 template <typename T>
 std::vector<int> bright_pixels(const cv::Mat& raw, const BackgroundPlane& plane, double threshold) {
-  std::vector<int> bright;  // y * cols + x, ascending
-  for (int y = 0; y < raw.rows; ++y) {
-    const T* row = raw.ptr<T>(y);
-    double limit = plane.level + plane.slope_v * y + threshold;
-    for (int x = 0; x < raw.cols; ++x, limit += plane.slope_u)
-      if (row[x] > limit) bright.push_back(y * raw.cols + x);
+  constexpr int band = 8, group = 32;
+  std::vector<int> bright;
+  const double base = plane.level + threshold;
+  for (int y0 = 0; y0 < raw.rows; y0 += band) {
+    const int y1 = std::min(raw.rows, y0 + band);
+    const double low_v = std::min(plane.slope_v * y0, plane.slope_v * (y1 - 1));
+    for (int x0 = 0; x0 < raw.cols; x0 += group) {
+      const int x1 = std::min(raw.cols, x0 + group);
+      const double lowest = base + low_v + std::min(plane.slope_u * x0, plane.slope_u * (x1 - 1));
+      if (double(block_max<T>(raw, y0, y1, x0, x1 - x0)) <= lowest - 1e-9 * (1.0 + std::abs(lowest))) continue;
+      for (int y = y0; y < y1; ++y) {
+        const T* row = raw.ptr<T>(y);
+        const double start = base + plane.slope_v * y;
+        for (int x = x0; x < x1; ++x)
+          if (row[x] > start + plane.slope_u * x) bright.push_back(y * raw.cols + x);
+      }
+    }
   }
+  std::sort(bright.begin(), bright.end());
   return bright;
 }
 
