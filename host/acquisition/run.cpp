@@ -49,6 +49,7 @@ std::string resume_command(const RunOptions& o) {
   if (!o.on_pass.empty()) command += " --on-pass " + shell_word(o.on_pass);
   if (!o.truth.empty()) command += " --truth " + shell_word(o.truth.string());
   if (!o.progress) command += " --no-progress";
+  if (!o.log_json.empty()) command += " --log-json " + shell_word(o.log_json);
   return command;
 }
 
@@ -171,6 +172,7 @@ void Session::home_if_needed() {
   } catch (const Error&) {
   }
   journal_->append(JournalNote{"fault", what + cause, now_ns()});
+  event("fault", {{"what", what + cause}});
   throw Error(ErrorKind::rig_fault, what + cause + ". Motion is stopped and the journal is consistent. Check the rig, "
                                     "clear the fault (goniocal rig clear-fault), then continue with: " +
                                     resume_command(options_));
@@ -178,15 +180,17 @@ void Session::home_if_needed() {
 
 // Between attempts: a lost link is reopened by RigLink itself; a lost camera is reopened here,
 // with back-off, since a GigE camera that rebooted comes back under the same id.
-void Session::recover(const std::string& cause, const std::string& what, int attempt) {
+void Session::recover(const PlannedPosition& position, const std::string& cause, const std::string& what, int attempt) {
   summary_.attempts_redone++;
   summary_.retries[cause]++;
+  event("retry", {{"index", position.index}, {"attempt", attempt}, {"cause", cause}, {"what", what}});
   log("retry " + std::to_string(attempt) + ": " + what);
   std::this_thread::sleep_for(std::chrono::milliseconds(100 << std::min(attempt, 5)));
 }
 
 void Session::start_pass(int pass) {
   const Pass& p = plan_.passes[static_cast<size_t>(pass)];
+  event("pass", {{"pass", pass}, {"point", p.point_id}, {"distance_m", p.distance_m}});
   predictor_.reset();
   if (auto z = zero_spot_.find(pass); z != zero_spot_.end()) predictor_.learn(0, 0, z->second.first, z->second.second);
   if (last_measured_ && last_measured_->pass == pass) {
@@ -216,13 +220,25 @@ void Session::start_pass(int pass) {
 
 RunSummary Session::run() {
   const std::string started = io::utc_now_iso8601();
+  event("start", {{"directory", options_.directory.string()}, {"resumed", options_.resume}, {"port", options_.port},
+                  {"camera", options_.camera}});
+  // The last event: how the session ended, with the exit code `goniocal run` gives.
+  const auto end = [this](const std::string& ended, int exit_code, const std::string& reason) {
+    event("end", end_event(summary_, ended, exit_code, reason));
+  };
   try {
     RunSummary summary = measure_all();
-    if (summary.stopped_on_request.empty()) write_stats(started, "completed", "");
-    else write_stats(started, "interrupted", summary.stopped_on_request);
+    if (summary.stopped_on_request.empty()) {
+      write_stats(started, "completed", "");
+      end("completed", 0, "");
+    } else {
+      write_stats(started, "interrupted", summary.stopped_on_request);
+      end("interrupted", kExitStoppedOnRequest, summary.stopped_on_request);
+    }
     return summary;
   } catch (const Error& e) {
     if (journal_) write_stats(started, "stopped", e.what());  // no journal: nothing happened
+    end("stopped", e.exit_code(), e.what());
     throw;
   }
 }
@@ -298,6 +314,7 @@ RunSummary Session::measure_all() {
         journal_->append(o);
         done.insert(position.index);
         summary_.positions_measured++;
+        event("position", position_event(o, done.size(), all.size()));
         if (board_) break;
         if (position.kind == PositionKind::zero_revisit) zero_spot_.try_emplace(position.pass, o.u, o.v);
         if (!predictor_.ready()) predictor_.learn(position.psi_deg, position.phi_deg, o.u, o.v);
@@ -317,7 +334,7 @@ RunSummary Session::measure_all() {
                                              "); the journal is consistent; fix the cause and continue with: " +
                                              resume_command(options_));
         }
-        recover(r.cause, r.why, attempt);
+        recover(position, r.cause, r.why, attempt);
         if (r.camera_suspect && attempt >= 2) {
           // A camera that stays silent may stream to a dead host: a GigE camera keeps the stream
           // destination (and control) of a host that was killed until its heartbeat times out.
@@ -334,7 +351,7 @@ RunSummary Session::measure_all() {
           throw Error(e.kind(), std::string(e.what()) + "; the journal is consistent: once the rig and camera answer again, continue with: " +
                                     resume_command(options_));
         }
-        recover(e.kind() == ErrorKind::communication ? "link" : "camera", e.what(), attempt);
+        recover(position, e.kind() == ErrorKind::communication ? "link" : "camera", e.what(), attempt);
         if (e.kind() == ErrorKind::device) {
           try {
             connect_camera();

@@ -30,6 +30,7 @@ struct RunOptions {
   std::string on_pass;        // shell command run before each pass; {point} is replaced by its id
   std::filesystem::path truth;  // a RESULT.json of the ground truth (emulator) to print beside ours
   bool progress = true;
+  std::string log_json;  // --log-json: the run's events as JSON Lines (event_log.h); "-" stdout, "" none
   std::function<void(const std::string&)> log;  // plain lines for the person (stderr by default)
 };
 

@@ -17,6 +17,7 @@
 
 #include <opencv2/core/types.hpp>
 
+#include "acquisition/event_log.h"
 #include "acquisition/frame_matcher.h"
 #include "acquisition/journal.h"
 #include "acquisition/plan.h"
@@ -44,6 +45,7 @@ class Session {
  public:
   Session(const Plan& plan, const RunOptions& options)
       : plan_(plan), options_(options), predictor_(plan), exposure_us_(plan.exposure_us) {
+    if (!options.log_json.empty()) events_ = std::make_unique<EventLog>(options.log_json);
     if (!plan.board.empty()) {
       try {
         board_ = chessboard::parse_board_spec(plan.board);
@@ -63,6 +65,11 @@ class Session {
   void log(const std::string& line) const {
     if (options_.log) options_.log(line);
     else std::fprintf(stderr, "%s\n", line.c_str());
+  }
+  // The one place the run's events leave (--log-json): start, pass, position, retry, fault, end.
+  void event(const std::string& name, const nlohmann::json& fields) const {
+    if (!events_) return;
+    if (const std::string trouble = events_->emit(name, fields); !trouble.empty()) log(trouble);
   }
   // A new run refuses a directory that holds a journal; a resumed one reads it (creating nothing).
   void check_directory();
@@ -99,13 +106,14 @@ class Session {
   camera::Frame await_frame(uint32_t trigger_count, std::chrono::milliseconds timeout = kFrameTimeout) {
     return frames_.await(*camera_, trigger_count, timeout);
   }
-  void recover(const std::string& cause, const std::string& what, int attempt);
+  void recover(const PlannedPosition& position, const std::string& cause, const std::string& what, int attempt);
   void prime_stream();
   void keep_frame(const PlannedPosition& position, const camera::Frame& frame);
   [[noreturn]] void stop_for_person(const std::string& what);
 
   const Plan& plan_;
   const RunOptions& options_;
+  std::unique_ptr<EventLog> events_;  // --log-json, or none
   SpotPredictor predictor_;
   StopRequest stop_;  // before rig_ and camera_: handlers live while their threads do
   std::unique_ptr<rig::RigClient> rig_;

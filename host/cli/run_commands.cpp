@@ -38,17 +38,17 @@ acquisition::AxisRange range_from(const std::vector<double>& v, const char* name
 }
 
 // Ours next to the emulator's ground truth, with how many sigmas apart each parameter is.
-void print_against_truth(const calib::CalibrationResult& ours, const calib::CalibrationResult& truth) {
-  std::printf("%-4s %16s %12s %16s %8s\n", "", "calibrated", "sigma", "ground truth", "|d|/sig");
+void print_against_truth(std::FILE* out, const calib::CalibrationResult& ours, const calib::CalibrationResult& truth) {
+  std::fprintf(out, "%-4s %16s %12s %16s %8s\n", "", "calibrated", "sigma", "ground truth", "|d|/sig");
   for (int i = 0; i < model::kIntrinsicCount; ++i) {
     const auto k = static_cast<size_t>(i);
     const double sigma = ours.std[k];
     const double d = ours.intrinsics[k] - truth.intrinsics[k];
-    std::printf("%-4s %16.6g %12.3g %16.6g %8s\n", std::string(model::kIntrinsicNames[k]).c_str(), ours.intrinsics[k],
+    std::fprintf(out, "%-4s %16.6g %12.3g %16.6g %8s\n", std::string(model::kIntrinsicNames[k]).c_str(), ours.intrinsics[k],
                 sigma, truth.intrinsics[k],
                 std::isfinite(sigma) && sigma > 0 ? std::to_string(std::abs(d) / sigma).substr(0, 5).c_str() : "held");
   }
-  std::printf("rms %.4f px (u) %.4f px (v), %zu observations, model %s\n", ours.rms_u_px, ours.rms_v_px,
+  std::fprintf(out, "rms %.4f px (u) %.4f px (v), %zu observations, model %s\n", ours.rms_u_px, ours.rms_v_px,
               ours.n_observations, ours.model.c_str());
 }
 
@@ -87,18 +87,19 @@ int run(RunCommandOptions& o) {
   o.run.port = transport::resolve_port(o.run.port);  // --port auto: the one rig's /dev/goniocal-rig-SERIAL
   o.run.directory = o.directory;
   o.run.progress = !o.no_progress;
-  std::printf("%s", acquisition::describe_plan(plan).c_str());
+  std::FILE* out = o.run.log_json == "-" ? stderr : stdout;  // stdout carries the events then
+  std::fprintf(out, "%s", acquisition::describe_plan(plan).c_str());
   const acquisition::RunSummary summary = acquisition::run_calibration(plan, o.run);
   if (!summary.stopped_on_request.empty()) {
     std::fprintf(stderr, "goniocal: %s\n", summary.stopped_on_request.c_str());
     return acquisition::kExitStoppedOnRequest;
   }
-  std::printf("run: %zu positions, %zu measured now, %zu kept from the journal, %zu retries; max zero drift %.3f px\n",
+  std::fprintf(out, "run: %zu positions, %zu measured now, %zu kept from the journal, %zu retries; max zero drift %.3f px\n",
               summary.positions_planned, summary.positions_measured, summary.positions_kept, summary.attempts_redone,
               summary.max_drift_px);
-  std::printf("result: %s\n", summary.result.string().c_str());
+  std::fprintf(out, "result: %s\n", summary.result.string().c_str());
   const calib::CalibrationResult ours = calib::read_result_json(summary.result);
-  if (!o.truth.empty()) print_against_truth(ours, calib::read_result_json(o.truth));
+  if (!o.truth.empty()) print_against_truth(out, ours, calib::read_result_json(o.truth));
   return 0;
 }
 
@@ -130,10 +131,15 @@ void add_run_commands(CLI::App& app, int& exit_code) {
       ->check(CLI::ExistingFile);
   cmd->add_flag("--dry-run", o->dry_run, "Print the plan and its duration estimate, move nothing");
   cmd->add_flag("--no-progress", o->no_progress, "No progress bar");
+  cmd->add_option("--log-json", o->run.log_json,
+                  "Append the run's events (start, pass, position, retry, fault, end) to FILE, one JSON object "
+                  "per line (docs/run-events.md); - writes them to stdout and the rest to stderr")
+      ->type_name("FILE");
   examples(cmd, {"goniocal run plan.json --dry-run                 # positions and duration, moves nothing",
                  "goniocal run --dir night1 --port /dev/ttyUSB0 --camera aravis:CAM-SERIAL",
                  "goniocal run --resume night1 --port /dev/ttyUSB0 --camera aravis:CAM-SERIAL",
-                 "goniocal run --resume night1 --port auto --camera aravis:CAM-SERIAL   # the one rig plugged in"});
+                 "goniocal run --resume night1 --port auto --camera aravis:CAM-SERIAL   # the one rig plugged in",
+                 "goniocal run --dir night1 --port auto --camera aravis:CAM-SERIAL --log-json - | jq -c 'select(.event != \"position\")'"});
   cmd->callback([o, resume, &exit_code] {
     o->resume_given = resume->count() > 0;
     exit_code = run(*o);

@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "acquisition/journal.h"
 #include "acquisition/plan.h"
@@ -30,6 +31,33 @@ const std::vector<std::string> kGrid = {"--psi", "-10", "10", "2", "--phi", "-10
 std::vector<std::string> with(std::vector<std::string> a, const std::vector<std::string>& b) {
   a.insert(a.end(), b.begin(), b.end());
   return a;
+}
+
+// --log-json's output: every line one JSON object with "event", "utc" and "t_s".
+std::vector<nlohmann::json> events_in(const std::string& text) {
+  std::vector<nlohmann::json> events;
+  std::istringstream lines(text);
+  for (std::string line; std::getline(lines, line);) {
+    nlohmann::json e = nlohmann::json::parse(line, nullptr, false);
+    EXPECT_TRUE(e.is_object() && e.contains("event") && e.contains("utc") && e.contains("t_s")) << "not an event: " << line;
+    if (e.is_object()) events.push_back(std::move(e));
+  }
+  return events;
+}
+
+std::vector<nlohmann::json> events_in(const std::filesystem::path& file) {
+  std::ifstream in(file);
+  std::stringstream text;
+  text << in.rdbuf();
+  return events_in(text.str());
+}
+
+std::vector<nlohmann::json> only(const std::vector<nlohmann::json>& events, const std::string& name) {
+  std::vector<nlohmann::json> picked;
+  for (const auto& e : events) {
+    if (e["event"] == name) picked.push_back(e);
+  }
+  return picked;
 }
 
 // The published experiment as a user runs it: the default plan (-12..12 deg in 1-degree steps on
@@ -131,8 +159,24 @@ TEST(RunEndToEnd, TwoLedsAtTwoDistancesMakeTheCameraOffsetObservable) {
   // ...and a relay (here: the emulator's control socket) switches the LEDs instead.
   args.push_back("--on-pass");
   args.push_back("echo 'led {point}' | socat - UNIX-CONNECT:" + (dir / "control").string() + " > /dev/null");
+  args.insert(args.end(), {"--log-json", (dir / "events.jsonl").string()});
   auto r = run_command(args, 600s);
   ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  // The event log names each pass before its positions.
+  const std::vector<nlohmann::json> events = events_in(dir / "events.jsonl");
+  const std::vector<nlohmann::json> passes = only(events, "pass");
+  ASSERT_EQ(passes.size(), 2u);
+  EXPECT_EQ(passes[0]["point"], "near");
+  EXPECT_EQ(passes[1]["point"], "far");
+  EXPECT_EQ(passes[1]["distance_m"].get<double>(), 5.0);
+  int pass = -1;
+  for (const auto& e : events) {
+    if (e["event"] == "pass") pass = e["pass"].get<int>();
+    if (e["event"] == "position") {
+      EXPECT_EQ(e["pass"].get<int>(), pass) << e.dump();
+    }
+  }
+  EXPECT_EQ(only(events, "position").size(), 2 * 121u);
 
   const calib::CalibrationResult full = calib::read_result_json(dir / "run" / "RESULT.json");
   const calib::CalibrationResult paper = calib::read_result_json(dir / "run" / "RESULT-paper.json");
@@ -243,10 +287,24 @@ TEST(RunEndToEnd, ADryRunPrintsThePlanAndMovesNothing) {
 TEST(RunEndToEnd, ARigFaultStopsTheRunWithInstructionsAndKeepsTheJournal) {
   TempDir dir;
   testing::EmulatedRigProcess rig(dir, {"--inject-at", "20", "estop on"});  // virtual time: mid-grid at any speed
-  auto r = run_command(with(rig.run_args((dir / "run").string()), kGrid), 600s);
+  // --log-json -: stdout carries the events alone (the plan and the rest go to stderr).
+  auto r = run_command(with(rig.run_args((dir / "run").string()), with(kGrid, {"--log-json", "-"})), 600s);
   EXPECT_EQ(r.exit_code, 7) << r.out << r.err;
   EXPECT_NE(r.err.find("--resume"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("positions"), std::string::npos) << "the plan goes to stderr: " << r.err;
   const acquisition::JournalContents journal = acquisition::read_journal(dir / "run" / "journal");
+  const std::vector<nlohmann::json> events = events_in(r.out);
+  ASSERT_GE(events.size(), 3u) << r.out;
+  EXPECT_EQ(events.front()["event"], "start");
+  EXPECT_EQ(only(events, "position").size(), journal.observations.size());
+  ASSERT_EQ(only(events, "fault").size(), 1u) << r.out;
+  EXPECT_NE(only(events, "fault")[0]["what"].get<std::string>().find("emergency stop"), std::string::npos) << r.out;
+  const nlohmann::json& end = events.back();
+  EXPECT_EQ(end["event"], "end");
+  EXPECT_EQ(end["ended"], "stopped");
+  EXPECT_EQ(end["exit_code"], 7);
+  EXPECT_NE(end["reason"].get<std::string>().find("--resume"), std::string::npos);
+  EXPECT_NE(end["reason"].get<std::string>().find("--log-json -"), std::string::npos) << "the resume command keeps the log";
   ASSERT_FALSE(journal.notes.empty());
   EXPECT_EQ(journal.notes.back().kind, "fault");
   std::ifstream stats_file(dir / "run" / "run_stats.json");
@@ -255,6 +313,75 @@ TEST(RunEndToEnd, ARigFaultStopsTheRunWithInstructionsAndKeepsTheJournal) {
   EXPECT_EQ(stats["sessions"][0]["ended"], "stopped");
   EXPECT_NE(stats["sessions"][0]["reason"].get<std::string>().find("--resume"), std::string::npos);
   EXPECT_EQ(stats["sessions"][0]["positions_measured"].get<size_t>(), journal.observations.size());
+}
+
+// --log-json FILE for other tools: a camera that drops frames costs retries, each one an event
+// naming the position, its attempt and cause, between the position events; the last event says
+// how the run ended. A resumed run appends to the same log.
+TEST(RunEndToEnd, TheEventLogHasEveryPositionRetryAndTheEnd) {
+  TempDir dir;
+  testing::EmulatedRigProcess rig(dir, {"--camera-drop", "0.1", "--seed", "11"});
+  const auto log = dir / "events.jsonl";
+  const std::vector<std::string> grid = {"--psi", "-4", "4", "4", "--phi", "-4", "4", "4", "--log-json", log.string()};
+  auto r = run_command(with(rig.run_args((dir / "run").string()), grid), 600s);
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  const std::vector<nlohmann::json> events = events_in(log);
+  const acquisition::JournalContents journal = acquisition::read_journal(dir / "run" / "journal");
+  ASSERT_GE(events.size(), 3u);
+  EXPECT_EQ(events.front()["event"], "start");
+  EXPECT_EQ(events.front()["resumed"], false);
+  const std::vector<nlohmann::json> positions = only(events, "position");
+  ASSERT_EQ(positions.size(), journal.observations.size());
+  for (size_t k = 0; k < positions.size(); ++k) {
+    EXPECT_EQ(positions[k]["index"], journal.observations[k].index);
+    EXPECT_EQ(positions[k]["u"].get<double>(), journal.observations[k].u);
+    EXPECT_EQ(positions[k]["done"].get<size_t>(), k + 1);
+    EXPECT_EQ(positions[k]["planned"].get<size_t>(), journal.observations.size());
+  }
+  const std::vector<nlohmann::json> retries = only(events, "retry");
+  ASSERT_FALSE(retries.empty()) << "10 % dropped frames must have cost retries:\n" << r.err;
+  for (const auto& e : retries) {
+    EXPECT_GE(e["attempt"].get<int>(), 1);
+    EXPECT_FALSE(e["cause"].get<std::string>().empty());
+    // The position retried is measured after its retry.
+    EXPECT_TRUE(std::any_of(positions.begin(), positions.end(), [&](const nlohmann::json& p) {
+      return p["index"] == e["index"] && p["t_s"].get<double>() >= e["t_s"].get<double>();
+    })) << e.dump();
+  }
+  const nlohmann::json& end = events.back();
+  EXPECT_EQ(end["event"], "end");
+  EXPECT_EQ(end["ended"], "completed");
+  EXPECT_EQ(end["exit_code"], 0);
+  EXPECT_EQ(end["positions_measured"].get<size_t>(), journal.observations.size());
+  EXPECT_EQ(std::filesystem::path(end["result"].get<std::string>()), dir / "run" / "RESULT.json");
+  size_t counted = 0;
+  for (const auto& [cause, n] : end["retries"].items()) counted += n.get<size_t>();
+  EXPECT_EQ(counted, retries.size());
+
+  // A resume appends: its start says so, and its end keeps every position.
+  auto again = run_command({GONIOCAL_CLI, "run", "--resume", (dir / "run").string(), "--port", rig.pty, "--camera",
+                            rig.camera, "--no-progress", "--log-json", log.string()},
+                           600s);
+  ASSERT_EQ(again.exit_code, 0) << again.out << again.err;
+  const std::vector<nlohmann::json> both = events_in(log);
+  ASSERT_GT(both.size(), events.size());
+  EXPECT_EQ(both[events.size()]["event"], "start");
+  EXPECT_EQ(both[events.size()]["resumed"], true);
+  EXPECT_EQ(both.back()["ended"], "completed");
+  EXPECT_EQ(both.back()["positions_kept"].get<size_t>(), journal.observations.size());
+  EXPECT_EQ(both.back()["positions_measured"], 0);
+}
+
+// A log that cannot be opened is refused before anything is created.
+TEST(RunEndToEnd, AnEventLogThatCannotBeWrittenIsRefusedFirst) {
+  TempDir dir;
+  auto r = run_command({GONIOCAL_CLI, "run", "--dir", (dir / "run").string(), "--port", "/dev/null", "--camera",
+                        "aravis:none", "--log-json", (dir / "no" / "such" / "events.jsonl").string()},
+                       60s);
+  EXPECT_EQ(r.exit_code, 9) << r.err;
+  EXPECT_NE(r.err.find("--log-json"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("no/such/events.jsonl"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "run"));
 }
 
 // Wall-clock time: the E-stop comes during the run, or on a slow machine (a sanitizer build)
