@@ -59,6 +59,32 @@ std::vector<FieldSample> field_samples(const CalibrationResult& r) {
 
 }  // namespace
 
+std::vector<std::array<double, 2>> observed_region(const CalibrationResult& r) {
+  // Andrew's monotone chain over the accepted observations.
+  std::vector<std::array<double, 2>> points;
+  for (const auto& o : r.residuals)
+    if (!o.rejected && std::isfinite(o.u) && std::isfinite(o.v)) points.push_back({o.u, o.v});
+  std::sort(points.begin(), points.end());
+  points.erase(std::unique(points.begin(), points.end()), points.end());
+  if (points.size() < 3) return {};
+  auto cross = [](const std::array<double, 2>& o, const std::array<double, 2>& a, const std::array<double, 2>& b) {
+    return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]);
+  };
+  std::vector<std::array<double, 2>> hull(2 * points.size());
+  size_t k = 0;
+  for (const auto& p : points) {
+    while (k >= 2 && cross(hull[k - 2], hull[k - 1], p) <= 0) --k;
+    hull[k++] = p;
+  }
+  for (size_t i = points.size() - 1, lower = k + 1; i-- > 0;) {
+    while (k >= lower && cross(hull[k - 2], hull[k - 1], points[i]) <= 0) --k;
+    hull[k++] = points[i];
+  }
+  hull.resize(k);  // closed: the last vertex is the first again
+  if (hull.size() < 4) return {};
+  return hull;
+}
+
 OpenCvFit fit_opencv_model(const CalibrationResult& r) {
   model::opencv::Params q = model::opencv::from_goniocal(r.intrinsics);
   const auto samples = field_samples(r);

@@ -147,6 +147,10 @@ struct PixelBox {
   double u_min = 0, u_max = 0, v_min = 0, v_max = 0;
 };
 PixelBox calibrated_field(const CalibrationResult& result);
+// Where the data reached: the convex hull of the accepted observations' pixels (u, v), closed
+// (the last vertex repeats the first), the form of mrcal's valid_intrinsics_region.
+// Empty when fewer than three observations span an area. Exports and the report's maps use it.
+std::vector<std::array<double, 2>> observed_region(const CalibrationResult& result);
 
 std::string result_to_json(const CalibrationResult& result);
 // `where` names the text's origin in error messages; throws Error(bad_input) naming the key.

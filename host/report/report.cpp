@@ -10,6 +10,7 @@
 
 #include "io/atomic_file.h"
 #include "io/error.h"
+#include "report/figures.h"
 #include "report/plot.h"
 #include "report/view_plots.h"
 
@@ -20,58 +21,76 @@ using calib::CalibrationResult;
 
 const cv::Scalar kAccepted(180, 90, 20), kRejected(30, 30, 220), kModel(70, 70, 70), kOther(40, 150, 40);
 
-// Arrow scale: the 95th percentile residual is drawn `target_px` long.
-double arrow_scale(const CalibrationResult& r, double target_px) {
+// The key of a residual plot: a round residual near the 95th percentile, drawn `target_px` long.
+// Returns the key's value in px of residual; px of drawing per px of residual is target_px / it.
+double residual_key(const CalibrationResult& r) {
   std::vector<double> norms;
   for (const auto& o : r.residuals)
     if (!o.rejected) norms.push_back(std::hypot(o.du, o.dv));
   if (norms.empty()) return 1;
   std::sort(norms.begin(), norms.end());
   const double p95 = norms[static_cast<size_t>(0.95 * static_cast<double>(norms.size() - 1))];
-  return p95 > 0 ? target_px / p95 : 1;
+  return nice_number(p95 > 0 ? p95 : 1);
+}
+
+std::vector<cv::Point2d> region_polygon(const CalibrationResult& r) {
+  std::vector<cv::Point2d> polygon;
+  for (const auto& p : calib::observed_region(r)) polygon.emplace_back(p[0], p[1]);
+  return polygon;
 }
 
 // The method's composite image: every spot the camera saw, on the sensor.
-cv::Mat spots_plot(const CalibrationResult& r) {
-  Canvas c(900, 900, 0, r.camera.width, 0, r.camera.height, true, "Spot positions (all table positions)");
+Canvas spots_plot(const CalibrationResult& r) {
+  Canvas c = image_canvas(r, "Spot positions (all table positions)", {.legend_rows = 1});
   cv::rectangle(c.image(), c.frame(), {20, 20, 20}, cv::FILLED);
   for (const auto& o : r.residuals) c.dot(o.u, o.v, 2.5, o.rejected ? kRejected : cv::Scalar(255, 255, 255));
   c.axes("u [px]", "v [px]");
   c.legend(std::to_string(r.residuals.size()) + " observations, " + std::to_string(r.n_rejected) + " rejected (red)", 0);
-  return c.image();
+  return c;
 }
 
-cv::Mat residuals_image_plot(const CalibrationResult& r) {
-  Canvas c(900, 900, 0, r.camera.width, 0, r.camera.height, true, "Residuals over the image (predicted - observed)");
-  const double scale = arrow_scale(r, 25);
+Canvas residuals_image_plot(const CalibrationResult& r) {
+  Canvas c = image_canvas(r, "Residuals over the image (predicted - observed)");
+  const double key = residual_key(r), scale = 25 / key;
   for (const auto& o : r.residuals) c.arrow(o.u, o.v, o.du * scale, o.dv * scale, o.rejected ? kRejected : kAccepted, 60);
   c.axes("u [px]", "v [px]");
-  c.legend("arrow of 25 px = " + format_number(25 / scale, 2) + " px residual; red ringed: rejected, clipped", 0);
-  c.legend("RMS u " + format_number(r.rms_u_px, 3) + " px, v " + format_number(r.rms_v_px, 3) + " px", 1);
-  return c.image();
+  c.legend("RMS u " + format_number(r.rms_u_px, 3) + " px, v " + format_number(r.rms_v_px, 3) + " px; red ringed: rejected, clipped", 0);
+  c.legend("residual", 1);
+  c.reference_arrow(key, scale, "px", kAccepted, 1);
+  return c;
 }
 
-cv::Mat residuals_table_plot(const CalibrationResult& r) {
+Canvas residuals_table_plot(const CalibrationResult& r) {
   double lo = 1e300, hi = -1e300;
   for (const auto& o : r.residuals) lo = std::min({lo, o.psi_deg, o.phi_deg}), hi = std::max({hi, o.psi_deg, o.phi_deg});
   const double pad = 0.05 * (hi - lo) + 0.5;
-  Canvas c(900, 900, lo - pad, hi + pad, lo - pad, hi + pad, false, "Residuals over the table grid");
-  const double scale = arrow_scale(r, 15);
+  Canvas c(900, 0, lo - pad, hi + pad, lo - pad, hi + pad, "Residuals over the table grid", {.equal_aspect = true});
+  const double key = residual_key(r), scale = 15 / key;
   for (const auto& o : r.residuals)
     c.arrow(o.phi_deg, o.psi_deg, o.du * scale, o.dv * scale, o.rejected ? kRejected : kAccepted, 40);
   c.axes("phi (inner axis) [deg]", "psi (outer axis) [deg]");
-  c.legend("arrow of 15 px = " + format_number(15 / scale, 2) + " px residual (u right, v down); red: rejected", 0);
-  return c.image();
+  c.legend("arrows in pixels: u right, v down; red: rejected", 0);
+  c.legend("residual", 1);
+  c.reference_arrow(key, scale, "px", kAccepted, 1);
+  return c;
 }
 
-// Distortion: where the model puts a pixel minus where the pinhole would, over the image.
-cv::Mat distortion_plot(const CalibrationResult& r) {
+// Distortion: where the model puts a pixel minus where the pinhole would, over the image, with
+// the part no observation reached hatched (the polynomial is extrapolated there).
+Canvas distortion_plot(const CalibrationResult& r) {
   using namespace model;
   const auto& in = r.intrinsics;
-  Canvas c(900, 900, 0, r.camera.width, 0, r.camera.height, true, "Distortion (model - pinhole)");
+  Canvas c = image_canvas(r, "Distortion (model - pinhole)", {.legend_rows = 3});
+  const auto region = region_polygon(r);
+  if (!region.empty()) c.shade_outside(region, "no observations here (extrapolated)", 0);
+  std::vector<cv::Point2f> contour;
+  for (const auto& p : region) contour.emplace_back(static_cast<float>(p.x), static_cast<float>(p.y));
+  auto observed = [&](double u, double v) {
+    return contour.size() < 3 || cv::pointPolygonTest(contour, cv::Point2f(static_cast<float>(u), static_cast<float>(v)), false) >= 0;
+  };
   const int n = 17;
   std::vector<std::array<double, 4>> field;
-  double largest = 0;
+  double largest_inside = 0, largest = 0;
   for (int i = 0; i < n; ++i)
     for (int j = 0; j < n; ++j) {
       const double u = (r.camera.width - 1.0) * i / (n - 1.0), v = (r.camera.height - 1.0) * j / (n - 1.0);
@@ -79,24 +98,31 @@ cv::Mat distortion_plot(const CalibrationResult& r) {
       if (!unproject(in, u, v, &ray)) continue;
       const double pinhole_u = in[u0] + in[ax] * ray.x() / ray.z(), pinhole_v = in[v0] + in[ay] * ray.y() / ray.z();
       field.push_back({u, v, u - pinhole_u, v - pinhole_v});
-      largest = std::max(largest, std::hypot(u - pinhole_u, v - pinhole_v));
+      const double size = std::hypot(u - pinhole_u, v - pinhole_v);
+      largest = std::max(largest, size);
+      if (observed(u, v)) largest_inside = std::max(largest_inside, size);
     }
-  const double scale = largest > 0 ? 40 / largest : 1;
-  for (const auto& f : field) c.arrow(f[0], f[1], f[2] * scale, f[3] * scale, kAccepted);
+  // Scaled to what the data reached; extrapolated arrows longer than that are clipped and ringed.
+  const double reach = largest_inside > 0 ? largest_inside : largest;
+  const double key = nice_number(reach > 0 ? reach / 2 : 1), scale = 20 / key;
+  for (const auto& f : field) c.arrow(f[0], f[1], f[2] * scale, f[3] * scale, kAccepted, 45);
   c.dot(in[u0], in[v0], 5, kRejected);
   c.axes("u [px]", "v [px]");
-  c.legend("largest displacement " + format_number(largest, 3) + " px (arrow 40 px); red: principal point", 0);
-  return c.image();
+  c.legend("largest " + format_number(largest_inside, 3) + " px where observed, " + format_number(largest, 3) +
+               " px over the image (ringed: clipped); red: principal point", 1);
+  c.legend("displacement", 2);
+  c.reference_arrow(key, scale, "px", kAccepted, 2);
+  return c;
 }
 
 // Each parameter with its standard deviation, and the correlation matrix of the free ones.
-cv::Mat uncertainty_plot(const CalibrationResult& r) {
-  cv::Mat image(620, 1100, CV_8UC3, cv::Scalar(255, 255, 255));
+Canvas uncertainty_plot(const CalibrationResult& r) {
+  Canvas c(1100, 640, "Parameters and 1-sigma uncertainties (" + r.model + " model)");
+  cv::Mat& image = c.image();
   auto put = [&](const std::string& s, int x, int y, double scale = 0.5, cv::Scalar color = {0, 0, 0}) {
     cv::putText(image, s, {x, y}, cv::FONT_HERSHEY_SIMPLEX, scale, color, 1, cv::LINE_AA);
   };
-  put("Parameters and 1-sigma uncertainties (" + r.model + " model)", 20, 30, 0.7);
-  int y = 70;
+  int y = 90;
   for (int i = 0; i < model::kIntrinsicCount; ++i) {
     const auto k = static_cast<size_t>(i);
     const bool held = std::find(r.held.begin(), r.held.end(), std::string(model::kIntrinsicNames[k])) != r.held.end();
@@ -114,29 +140,29 @@ cv::Mat uncertainty_plot(const CalibrationResult& r) {
               format_number(r.t_rc_std_mm->z(), 2), 20, y);
     y += 28;
   }
-  put("angular RMS " + format_number(r.angular_rms_arcsec, 3) + " arcsec, predicted " +
-          format_number(r.predicted_angular_error_arcsec, 3) + " arcsec", 20, y + 10, 0.45);
-  // Correlation heat map: blue negative, red positive, white zero.
+  c.legend("angular RMS " + format_number(r.angular_rms_arcsec, 3) + " arcsec, predicted " +
+               format_number(r.predicted_angular_error_arcsec, 3) + " arcsec", 0);
+  // Correlation heat map: blue -1, white 0, red +1, with its colour bar.
   const auto n = static_cast<int>(r.correlation_names.size());
   if (n > 0 && r.correlation.rows() == n) {
-    const int cell = std::min(38, 480 / n), x0 = 560, y0 = 80;
-    put("correlation of the free parameters", x0, 60, 0.5);
+    const int cell = std::min(38, 480 / n), x0 = 560, y0 = 100;
+    put("correlation of the free parameters", x0, 84, 0.5);
     for (int a = 0; a < n; ++a) {
       put(r.correlation_names[static_cast<size_t>(a)], x0 - 45, y0 + a * cell + cell / 2 + 5, 0.4);
       put(r.correlation_names[static_cast<size_t>(a)], x0 + a * cell + 2, y0 + n * cell + 15, 0.35);
       for (int b = 0; b < n; ++b) {
         const double v = std::clamp(r.correlation(a, b), -1.0, 1.0);
-        const cv::Scalar color = v >= 0 ? cv::Scalar(255 * (1 - v), 255 * (1 - v), 255) : cv::Scalar(255, 255 * (1 + v), 255 * (1 + v));
-        cv::rectangle(image, cv::Rect(x0 + b * cell, y0 + a * cell, cell, cell), color, cv::FILLED);
+        cv::rectangle(image, cv::Rect(x0 + b * cell, y0 + a * cell, cell, cell), diverging((v + 1) / 2), cv::FILLED);
         if (std::abs(v) > 0.9 && a != b) put(format_number(v, 2), x0 + b * cell + 1, y0 + a * cell + cell / 2 + 4, 0.28);
       }
     }
     cv::rectangle(image, cv::Rect(x0, y0, n * cell, n * cell), {0, 0, 0}, 1);
+    c.colour_bar(-1, 1, diverging, "correlation", cv::Rect(x0 + n * cell + 20, y0, 18, n * cell));
   }
-  return image;
+  return c;
 }
 
-cv::Mat focal_distance_plot(const CalibrationResult& r) {
+Canvas focal_distance_plot(const CalibrationResult& r) {
   double dmin = 1e300, dmax = -1e300, amin = 1e300, amax = -1e300;
   for (const auto& f : r.per_point_fits) {
     dmin = std::min(dmin, f.distance_m), dmax = std::max(dmax, f.distance_m);
@@ -144,7 +170,7 @@ cv::Mat focal_distance_plot(const CalibrationResult& r) {
   }
   for (double a : {r.intrinsics[model::ax], r.intrinsics[model::ay]}) amin = std::min(amin, a), amax = std::max(amax, a);
   const double dpad = 0.1 * (dmax - dmin) + 0.1, apad = 0.15 * (amax - amin) + 0.2;
-  Canvas c(900, 650, dmin - dpad, dmax + dpad, amin - apad, amax + apad, false, "Focal length against distance");
+  Canvas c(900, 650, dmin - dpad, dmax + dpad, amin - apad, amax + apad, "Focal length against distance");
   for (const auto& f : r.per_point_fits) {
     for (int axis : {model::ax, model::ay}) {
       const auto k = static_cast<size_t>(axis);
@@ -158,7 +184,7 @@ cv::Mat focal_distance_plot(const CalibrationResult& r) {
   c.axes("distance of the reference point [m]", "a [px]");
   c.legend("dots: paper model fitted per distance (t_RC = 0); blue ax, green ay", 0);
   c.legend("lines: " + r.model + " model over all points" + (r.t_rc_mm ? " (t_RC estimated)" : ""), 1);
-  return c.image();
+  return c;
 }
 
 std::string summary_markdown(const CalibrationResult& r, const std::vector<std::string>& plots,
@@ -227,30 +253,43 @@ std::string summary_markdown(const CalibrationResult& r, const std::vector<std::
 
 }  // namespace
 
-ReportFiles write_report(const CalibrationResult& r, const std::filesystem::path& directory) {
-  io::create_directories_durably(directory);
+Canvas image_canvas(const CalibrationResult& r, const std::string& title, CanvasOptions options) {
+  options.y_down = true;
+  options.equal_aspect = true;
+  return Canvas(900, 0, -0.5, r.camera.width - 0.5, -0.5, r.camera.height - 0.5, title, options);
+}
+
+std::vector<Figure> draw_figures(const CalibrationResult& r) {
   if (r.camera.width <= 0 || r.camera.height <= 0) throw Error(ErrorKind::bad_input, "report: the result has no camera size");
-  ReportFiles files;
-  std::vector<std::string> names;
-  auto emit = [&](const std::string& name, const cv::Mat& image) {
-    save_png(image, (directory / name).string());
-    files.plots.push_back(directory / name);
-    names.push_back(name);
-  };
+  std::vector<Figure> figures;
   const std::vector<ViewSummary> views = view_summaries(r);
-  if (views.empty()) emit("spots.png", spots_plot(r));
-  else emit("coverage.png", coverage_plot(r, views));
-  emit("residuals_image.png", residuals_image_plot(r));
-  if (!views.empty()) emit("view_rms.png", view_rms_plot(views));
+  if (views.empty()) figures.push_back({"spots.png", spots_plot(r)});
+  else figures.push_back({"coverage.png", coverage_plot(r, views)});
+  figures.push_back({"residuals_image.png", residuals_image_plot(r)});
+  if (!views.empty()) figures.push_back({"view_rms.png", view_rms_plot(views)});
   const bool table_angles = !r.residuals.empty() && std::all_of(r.residuals.begin(), r.residuals.end(), [](const auto& o) {
     return std::isfinite(o.psi_deg) && std::isfinite(o.phi_deg);
   });
-  if (table_angles) emit("residuals_table.png", residuals_table_plot(r));
-  emit("distortion.png", distortion_plot(r));
-  emit("uncertainty.png", uncertainty_plot(r));
-  if (r.per_point_fits.size() >= 2) emit("focal_vs_distance.png", focal_distance_plot(r));
+  if (table_angles) figures.push_back({"residuals_table.png", residuals_table_plot(r)});
+  figures.push_back({"distortion.png", distortion_plot(r)});
+  figures.push_back({"uncertainty.png", uncertainty_plot(r)});
+  if (r.per_point_fits.size() >= 2) figures.push_back({"focal_vs_distance.png", focal_distance_plot(r)});
+  return figures;
+}
+
+ReportFiles write_report(const CalibrationResult& r, const std::filesystem::path& directory) {
+  if (r.camera.width <= 0 || r.camera.height <= 0) throw Error(ErrorKind::bad_input, "report: the result has no camera size");
+  const std::vector<Figure> figures = draw_figures(r);
+  io::create_directories_durably(directory);
+  ReportFiles files;
+  std::vector<std::string> names;
+  for (const Figure& f : figures) {
+    save_png(f.canvas.image(), (directory / f.file).string());
+    files.plots.push_back(directory / f.file);
+    names.push_back(f.file);
+  }
   files.summary = directory / "report.md";
-  io::write_file_atomically(files.summary, summary_markdown(r, names, views));
+  io::write_file_atomically(files.summary, summary_markdown(r, names, view_summaries(r)));
   return files;
 }
 

@@ -7,6 +7,7 @@
 #include <map>
 #include <opencv2/imgproc.hpp>
 
+#include "report/figures.h"
 #include "report/plot.h"
 
 namespace goniocal::report {
@@ -41,8 +42,8 @@ cv::Scalar view_colour(std::size_t k) {
 
 }  // namespace
 
-cv::Mat coverage_plot(const calib::CalibrationResult& r, const std::vector<ViewSummary>& views) {
-  Canvas c(900, 900, 0, r.camera.width, 0, r.camera.height, true, "Corner coverage (all views)");
+Canvas coverage_plot(const calib::CalibrationResult& r, const std::vector<ViewSummary>& views) {
+  Canvas c = image_canvas(r, "Corner coverage (all views)");
   std::map<std::string, std::size_t> index;
   for (std::size_t k = 0; k < views.size(); ++k) index[views[k].name] = k;
   // Coverage by cells: the share of an 8x8 grid of the image that holds at least one corner.
@@ -65,14 +66,14 @@ cv::Mat coverage_plot(const calib::CalibrationResult& r, const std::vector<ViewS
   const int covered = static_cast<int>(std::count(hit.begin(), hit.end(), 1));
   c.legend(std::to_string(views.size()) + " views, " + std::to_string(r.residuals.size()) + " corners (one colour per view; rings: left out)", 0);
   c.legend("cells of an 8x8 grid holding a corner: " + std::to_string(covered) + " of 64", 1);
-  return c.image();
+  return c;
 }
 
-cv::Mat view_rms_plot(const std::vector<ViewSummary>& views) {
+Canvas view_rms_plot(const std::vector<ViewSummary>& views) {
   double largest = 0;
   for (const auto& v : views) largest = std::max(largest, v.rms_px);
   const double n = static_cast<double>(views.size());
-  Canvas c(900, 600, 0, n, 0, largest > 0 ? 1.15 * largest : 1, false, "RMS residual per view");
+  Canvas c(900, 600, 0, n, 0, largest > 0 ? 1.15 * largest : 1, "RMS residual per view", {.legend_rows = 1});
   for (std::size_t k = 0; k < views.size(); ++k) {
     const cv::Point2d a = c.to_pixel(static_cast<double>(k) + 0.15, 0), b = c.to_pixel(static_cast<double>(k) + 0.85, views[k].rms_px);
     cv::rectangle(c.image(), cv::Point(a), cv::Point(b), views[k].rejected ? cv::Scalar(30, 30, 220) : cv::Scalar(180, 90, 20),
@@ -81,7 +82,7 @@ cv::Mat view_rms_plot(const std::vector<ViewSummary>& views) {
   }
   c.axes("view (index in the report's table)", "RMS [px]");
   c.legend("red: outlier views, left out of the solve", 0);
-  return c.image();
+  return c;
 }
 
 }  // namespace goniocal::report

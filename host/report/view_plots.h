@@ -2,11 +2,11 @@
 // "view:corner" and which have no table angles.
 #pragma once
 
-#include <opencv2/core.hpp>
 #include <string>
 #include <vector>
 
 #include "calib/result.h"
+#include "report/plot.h"
 
 namespace goniocal::report {
 
@@ -22,8 +22,8 @@ struct ViewSummary {
 std::vector<ViewSummary> view_summaries(const calib::CalibrationResult& r);
 
 // Every view's corners over the image, one colour per view, with the 8x8-cell coverage.
-cv::Mat coverage_plot(const calib::CalibrationResult& r, const std::vector<ViewSummary>& views);
+Canvas coverage_plot(const calib::CalibrationResult& r, const std::vector<ViewSummary>& views);
 // A bar per view; outlier views red.
-cv::Mat view_rms_plot(const std::vector<ViewSummary>& views);
+Canvas view_rms_plot(const std::vector<ViewSummary>& views);
 
 }  // namespace goniocal::report
