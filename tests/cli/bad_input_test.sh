@@ -8,16 +8,8 @@ goniocal="$1"; emulator="$2"; rig_emulator="$3"; case_name="$4"
 work=$(mktemp -d /tmp/goniocal-bad-input-XXXXXX)
 trap 'rm -rf "$work"' EXIT
 
-fail() { echo "FAIL ($case_name): $*" >&2; exit 1; }
-
-# expect CODE PATTERN COMMAND...: the exit code, and stdout+stderr matching the extended regex.
-expect() {
-  local want="$1" pattern="$2"; shift 2
-  local rc=0
-  "$@" > "$work/out" 2>&1 < /dev/null || rc=$?
-  [[ "$rc" == "$want" ]] || fail "exit $rc, wanted $want: $*: $(head -c 2000 "$work/out")"
-  grep -Eq -- "$pattern" "$work/out" || fail "no /$pattern/ in the output of $*: $(head -c 2000 "$work/out")"
-}
+# shellcheck source=tests/cli/lib.sh
+source "$(dirname "${BASH_SOURCE[0]}")/lib.sh"  # fail, expect
 
 # The emulators run until stopped when their input is good: `timeout` ends them should a case
 # that must fail not fail (exit 124 then fails the case).

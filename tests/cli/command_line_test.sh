@@ -8,17 +8,8 @@ goniocal="$1"; case_name="$2"
 work=$(mktemp -d /tmp/goniocal-command-line-XXXXXX)
 trap 'rm -rf "$work"' EXIT
 
-fail() { echo "FAIL ($case_name): $*" >&2; exit 1; }
-
-# expect CODE PATTERN COMMAND...: the exit code, and stdout+stderr matching the extended regex.
-expect() {
-  local want="$1" pattern="$2"; shift 2
-  local rc=0
-  "$@" > "$work/out" 2> "$work/err" < /dev/null || rc=$?
-  cat "$work/out" "$work/err" > "$work/all"
-  [[ "$rc" == "$want" ]] || fail "exit $rc, wanted $want: $*: $(head -c 2000 "$work/all")"
-  grep -Eq -- "$pattern" "$work/all" || fail "no /$pattern/ in the output of $*: $(head -c 2000 "$work/all")"
-}
+# shellcheck source=tests/cli/lib.sh
+source "$(dirname "${BASH_SOURCE[0]}")/lib.sh"  # fail, expect
 
 # help_tree PATH: checks PATH's --help (saved as $work/help/PATH) and every command under it,
 # one run of goniocal each; prints the paths it checked.

@@ -18,7 +18,8 @@ cleanup() {
 }
 trap cleanup EXIT
 
-fail() { echo "FAIL ($case_name): $*" >&2; exit 1; }
+# shellcheck source=tests/cli/lib.sh
+source "$(dirname "${BASH_SOURCE[0]}")/lib.sh"  # fail, expect
 
 # start_peer ARGS...: starts the peer, sets $pty to its pseudo-terminal (or tcp://ADDRESS).
 start_peer() {
@@ -30,16 +31,6 @@ start_peer() {
     sleep 0.05
   done
   fail "the peer did not announce a pty: $(cat "$work/peer.out")"
-}
-
-# expect CODE PATTERN COMMAND...: runs the command, checks its exit code and that stdout+stderr
-# match the extended regex PATTERN.
-expect() {
-  local want="$1" pattern="$2"; shift 2
-  local rc=0
-  "$@" > "$work/out" 2>&1 || rc=$?
-  [[ "$rc" == "$want" ]] || fail "'$*' exited $rc, expected $want; output: $(cat "$work/out")"
-  grep -Eq -- "$pattern" "$work/out" || fail "'$*' output does not match /$pattern/: $(cat "$work/out")"
 }
 
 json_field() {  # json_field FILE PYTHON-EXPRESSION-ON-d
