@@ -1,6 +1,7 @@
 #include "acquisition/journal.h"
 
 #include <fcntl.h>
+#include <sys/file.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -196,9 +197,30 @@ JournalContents read_journal(const std::filesystem::path& path) {
   return contents;
 }
 
-JournalWriter::JournalWriter(const std::filesystem::path& path) : path_(path), existing_(read_journal(path)) {
+JournalWriter::JournalWriter(const std::filesystem::path& path) : path_(path) {
   fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT | O_CLOEXEC, 0644);
   if (fd_ < 0) throw Error(ErrorKind::io, "cannot open journal '" + path.string() + "': " + std::strerror(errno));
+  // One writer at a time (a run and a resume of the same directory, or a service restarted
+  // beside a resume typed by hand, would interleave their lines): locked before it is read, so
+  // what is read is what this writer continues. The lock goes with the descriptor.
+  if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+    const int err = errno;
+    ::close(fd_);
+    fd_ = -1;
+    if (err == EWOULDBLOCK) {
+      throw Error(ErrorKind::usage, "journal '" + path.string() +
+                                        "' is being written by another goniocal run (it holds the journal's lock): "
+                                        "wait for that run to end or stop it, then resume");
+    }
+    throw Error(ErrorKind::io, "cannot lock journal '" + path.string() + "': " + std::strerror(err));
+  }
+  try {
+    existing_ = read_journal(path);
+  } catch (...) {
+    ::close(fd_);
+    fd_ = -1;
+    throw;
+  }
   if (existing_.torn_bytes > 0) {
     if (::ftruncate(fd_, static_cast<off_t>(existing_.valid_bytes)) != 0 || ::fdatasync(fd_) != 0) {
       int err = errno;

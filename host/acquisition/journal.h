@@ -68,7 +68,9 @@ JournalContents read_journal(const std::filesystem::path& path);
 
 class JournalWriter {
  public:
-  // Opens (creating it if absent) for appending, after cutting off a torn last line.
+  // Opens (creating it if absent) for appending, after cutting off a torn last line. Holds an
+  // exclusive flock on the journal while it lives: a second writer of the same journal (in any
+  // process) gets Error(usage) saying another run is writing it.
   explicit JournalWriter(const std::filesystem::path& path);
   ~JournalWriter();
   JournalWriter(const JournalWriter&) = delete;

@@ -87,6 +87,10 @@ void Session::open_journal() {
   }
   if (existing.torn_bytes > 0) log("journal: a record torn by the crash was cut off; that position is measured again");
   if (options_.resume) {
+    // Under the journal's lock no other run writes here: what a crash left half-written is litter.
+    size_t litter = 0;
+    for (const char* sub : {"", "frames", "report"}) litter += io::remove_abandoned_temporaries(options_.directory / sub);
+    if (litter > 0) log("removed " + std::to_string(litter) + " temporary file(s) a crash left half-written");
     journal_->append(JournalNote{"resume", "resumed with " + std::to_string(existing.observations.size()) +
                                                " positions kept", now_ns()});
   }

@@ -50,6 +50,39 @@ void create_directories_durably(const std::filesystem::path& dir) {
   for (auto it = made.rbegin(); it != made.rend(); ++it) sync_parent_directory(*it);
 }
 
+namespace {
+
+// ".NAME.tmpXXXXXX" with mkstemp's six characters from [A-Za-z0-9].
+bool is_abandoned_temporary(const std::string& name) {
+  constexpr std::string_view suffix = ".tmp";
+  if (name.size() < 1 + 1 + suffix.size() + 6 || name[0] != '.') return false;
+  const size_t at = name.size() - 6 - suffix.size();
+  if (name.compare(at, suffix.size(), suffix) != 0) return false;
+  for (size_t i = name.size() - 6; i < name.size(); ++i) {
+    const char c = name[i];
+    if (!((c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9'))) return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+size_t remove_abandoned_temporaries(const std::filesystem::path& dir) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) return 0;
+  size_t removed = 0;
+  for (const fs::directory_entry& entry : fs::directory_iterator(dir, ec)) {
+    std::error_code entry_ec;
+    if (!entry.is_regular_file(entry_ec) || !is_abandoned_temporary(entry.path().filename().string())) continue;
+    if (::unlink(entry.path().c_str()) != 0 && errno != ENOENT) fail("cannot remove the abandoned temporary", entry.path(), errno);
+    ++removed;
+  }
+  if (ec) fail("cannot list directory", dir, ec.value());
+  if (removed > 0) sync_parent_directory(dir / ".");
+  return removed;
+}
+
 void write_file_atomically(const std::filesystem::path& path, std::string_view contents) {
   std::filesystem::path dir = path.parent_path();
   std::string temp_template = (dir.empty() ? std::filesystem::path(".") : dir).string() + "/." +

@@ -19,4 +19,10 @@ void sync_parent_directory(const std::filesystem::path& path);
 // is only durable once its parent is synced). Throws Error(io) naming the directory.
 void create_directories_durably(const std::filesystem::path& dir);
 
+// Removes from `dir` (not below it) the temporaries write_file_atomically leaves when the
+// process dies between creating one and renaming it (".NAME.tmpXXXXXX"); nothing else. Call it
+// only while no other process writes into `dir`. Returns how many were removed; a missing `dir`
+// is none. Throws Error(io) naming a file that cannot be removed.
+size_t remove_abandoned_temporaries(const std::filesystem::path& dir);
+
 }  // namespace goniocal::io

@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <fstream>
+#include <memory>
 #include <random>
 #include <thread>
 
@@ -40,6 +41,24 @@ void append_raw(const std::filesystem::path& p, const std::string& bytes) {
 std::string slurp(const std::filesystem::path& p) {
   std::ifstream in(p, std::ios::binary);
   return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+TEST(Journal, ASecondWriterIsRefusedWhileTheFirstWritesAndWelcomeAfter) {
+  TempDir dir;
+  auto first = std::make_unique<JournalWriter>(dir / "journal");
+  first->append(sample(0));
+  try {
+    JournalWriter second(dir / "journal");
+    FAIL() << "two writers of one journal";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.kind(), ErrorKind::usage) << e.what();
+    EXPECT_NE(std::string(e.what()).find("another goniocal run"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find((dir / "journal").string()), std::string::npos) << e.what();
+  }
+  first->append(sample(1));  // the refused writer changed nothing
+  first.reset();
+  JournalWriter after(dir / "journal");
+  EXPECT_EQ(after.existing().observations.size(), 2u);
 }
 
 TEST(Journal, RecordsRoundTripExactly) {

@@ -1,1 +1,1 @@
-goniocal_add_gtest(io_tests io SOURCES sha256_test.cpp provenance_test.cpp LIBS goniocal_io)
+goniocal_add_gtest(io_tests io SOURCES sha256_test.cpp provenance_test.cpp atomic_file_test.cpp LIBS goniocal_io)

@@ -190,6 +190,10 @@ void check_state(Context& c, const pl::Replay& replay, const fs::path& state, co
   } catch (const std::exception& e) {
     fail(std::string("RESULT.json after the resume: ") + e.what());
   }
+  // What the cut left half-written between mkstemp and rename is gone once the resume has run.
+  for (const auto& e : fs::recursive_directory_iterator(run)) {
+    if (is_temporary(e.path().filename().string())) fail("the resume left the cut's temporary " + e.path().string());
+  }
   if (!trace) return;
   // The power fails again, this time during the resume (cutting off a torn line, measuring the
   // rest, solving): the same checks on every state it could leave.
@@ -383,7 +387,7 @@ int main(int argc, char** argv) {
          << "| acknowledged positions lost | **" << t.lost << "** |\n"
          << "| torn lines read as data | " << t.torn_read_as_data << " |\n"
          << "| atomic files mixed / missing after their synced rename | " << t.atomic_mixed << " / " << t.atomic_missing << " |\n"
-         << "| temporaries left beside atomic files (harmless) | " << t.temporaries_left << " |\n"
+         << "| temporaries the cut left beside atomic files (the resume removes them) | " << t.temporaries_left << " |\n"
          << "| failed checks | " << t.failures.size() << " |\n";
   std::cout << report.str();
   for (size_t i = 0; i < t.failures.size() && i < 20; ++i) std::cout << "FAIL " << t.failures[i] << "\n";

@@ -77,6 +77,21 @@ TEST(PowerLossModel, ADirectoryMadeDurablyKeepsItsFilesAndAPlainMkdirDoesNot) {
   EXPECT_FALSE(plain_replay.durably_named("a/b/f", synced));
 }
 
+TEST(PowerLossModel, ADescriptorClosedInsideLibcAndReusedForASocketIsNotTakenForTheFile) {
+  TempDir dir;
+  const auto ops = traced(dir, "reused-descriptor");
+  for (const pl::Op& op : ops) {
+    if (op.kind != pl::Op::write) continue;
+    EXPECT_NE(op.data, "not a file") << "the socket's bytes were recorded as a write to inode " << op.ino
+                                     << " at offset " << static_cast<int64_t>(op.offset);
+  }
+  pl::Replay replay(ops);
+  replay.advance_to(ops.size());  // a write at a negative offset threw std::length_error here
+  std::mt19937 rng(1);
+  replay.build(dir / "state", pl::Cut::worst, rng);
+  EXPECT_EQ(contents(dir / "state" / "f"), "kept");
+}
+
 TEST(PowerLossModel, UnsyncedDataIsLostOrTornAtAByteNeverInvented) {
   TempDir dir;
   const auto ops = traced(dir, "unsynced");

@@ -2,6 +2,7 @@
 // power_loss_model_test.cpp to pin the replay's model and the io layer's syncs.
 //   power_loss_probe MODE ROOT
 #include <fcntl.h>
+#include <sys/socket.h>
 #include <unistd.h>
 
 #include <cstdio>
@@ -43,6 +44,15 @@ int main(int argc, char** argv) {
   } else if (mode == "journal") {
     goniocal::acquisition::JournalWriter journal(root / "journal");
     for (int i = 0; i < 3; ++i) journal.append(goniocal::acquisition::JournalNote{"note", "line " + std::to_string(i), 0});
+  } else if (mode == "reused-descriptor") {
+    // closedir(3) closes inside libc, out of the shim's sight; the socket then gets the
+    // directory's descriptor number, and what goes through it is no file's data.
+    io::write_file_atomically(root / "f", "kept");
+    for (const auto& entry : std::filesystem::directory_iterator(root)) (void)entry;
+    int fds[2];
+    if (::socketpair(AF_UNIX, SOCK_STREAM, 0, fds) != 0 || ::write(fds[0], "not a file", 10) != 10) return 1;
+    ::close(fds[0]);
+    ::close(fds[1]);
   } else if (mode == "rom-image") {  // goniocal-stm32rom's flash image, saved twice
     static struct stm32rom rom;  // 1.2 MiB: not on the stack
     stm32rom_init(&rom, no_transmit, nullptr);

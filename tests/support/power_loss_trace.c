@@ -388,7 +388,22 @@ int mkostemp(char* t, int flags) { return after_mkstemp(get_mkostemp()(t, flags)
 int mkstemps(char* t, int suffix) { return after_mkstemp(get_mkstemps()(t, suffix), O_RDWR); }
 int mkostemps(char* t, int suffix, int flags) { return after_mkstemp(get_mkostemps()(t, suffix, flags), O_RDWR | flags); }
 
-static ino_t traced_fd(int fd) { return (fd >= 0 && fd < MAX_FDS && active()) ? g_fd_ino[fd] : 0; }
+// The inode a traced descriptor stands for, or 0. A descriptor closed where this library cannot
+// see it (closedir(3) and fclose(3) close inside libc) and then reused for a socket or a pipe
+// must not be taken for the file it once was: the mapping is checked against fstat each time.
+static ino_t traced_fd(int fd) {
+  if (fd < 0 || fd >= MAX_FDS || !active()) return 0;
+  ino_t ino = g_fd_ino[fd];
+  if (!ino) return 0;
+  int saved = errno;
+  struct stat st;
+  if (fstat(fd, &st) != 0 || st.st_ino != ino || st.st_dev != g_dev) {
+    g_fd_ino[fd] = 0;
+    ino = 0;
+  }
+  errno = saved;
+  return ino;
+}
 
 static void record_write(ino_t ino, off_t offset, const struct iovec* iov, int iovcnt, size_t n) {
   struct buf b = {0};
