@@ -1,5 +1,7 @@
 #include "chessboard/render.h"
 
+#include "chessboard/detect.h"
+
 #include <algorithm>
 #include <cmath>
 #include <opencv2/calib3d.hpp>
@@ -394,6 +396,48 @@ std::vector<cv::Point2d> true_corners(const SceneBoard& board) {
     out.push_back(p);
   }
   return out;
+}
+
+PrintedShape printed_shape(const BoardSpec& spec) {
+  // The shape's colour function reads the board: the shape keeps a copy of the spec alive.
+  auto owned = std::make_shared<BoardSpec>(spec);
+  PrintedShape shape = owned->improved  ? printed_shape(owned->improved_board)
+                       : owned->charuco ? printed_shape(owned->charuco_board)
+                                        : printed_shape(owned->plain_board);
+  if (!shape.keep_alive) shape.keep_alive = owned;
+  return shape;
+}
+
+BoardPhoto render_board_photo(const BoardSpec& spec, const model::Intrinsics& intrinsics, cv::Size size,
+                              const BoardPose& pose, const RenderStyle& style) {
+  const double square = spec.square_mm() > 0 ? spec.square_mm() : 25.0;  // a plain board's size may be unknown
+  PrintedShape shape = printed_shape(spec);
+  const cv::Rect2d paper = shape.paper;
+  BoardPhoto photo;
+  photo.distance_mm = pose.distance_mm;
+  if (!(photo.distance_mm > 0)) {
+    const double focal_px = std::min(intrinsics[model::ax], intrinsics[model::ay]);
+    const double paper_mm = std::max(paper.width, paper.height) * square;
+    photo.distance_mm = focal_px * paper_mm / (0.7 * std::min(size.width, size.height));
+  }
+  const Eigen::Matrix3d camera_from_board = model::rotation_xyz_deg(pose.rotation_deg);
+  const Eigen::Vector3d centre_mm((paper.x + paper.width / 2) * square, (paper.y + paper.height / 2) * square, 0);
+  const Eigen::Vector3d t =
+      Eigen::Vector3d(pose.offset_mm.x, pose.offset_mm.y, photo.distance_mm) - camera_from_board * centre_mm;
+  cv::Matx33d rotation;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) rotation(i, j) = camera_from_board(i, j);
+  cv::Vec3d rvec;
+  cv::Rodrigues(rotation, rvec);
+  const bool has_origin = shape.has_origin;
+  const cv::Point2d origin = shape.origin;
+  SceneBoard board{std::move(shape),
+                   std::make_shared<ModelCameraView>(intrinsics, rvec, cv::Vec3d(t.x(), t.y(), t.z()), square), true};
+  photo.image = render_scene(size, {board}, style);
+  photo.corners = true_corners(board);
+  cv::Point2d o;
+  if (has_origin && board.view->board_to_pixel(origin, o)) photo.origin = o;
+  return photo;
 }
 
 }  // namespace goniocal::chessboard

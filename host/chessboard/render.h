@@ -6,9 +6,11 @@
 
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <random>
 #include <vector>
 
+#include <Eigen/Core>
 #include <opencv2/core.hpp>
 
 #include "chessboard/pattern.h"
@@ -118,5 +120,27 @@ std::shared_ptr<ModelCameraView> random_calibration_view(const model::Intrinsics
 
 // Ground truth: the image positions of the shape's corners (index = id) and of its origin.
 std::vector<cv::Point2d> true_corners(const SceneBoard& board);
+
+struct BoardSpec;  // detect.h
+// The printed shape of any board `goniocal chessboard --board` names; it owns its board.
+PrintedShape printed_shape(const BoardSpec& spec);
+
+// A photo of a board through a camera of goniocal's model (`goniocal chessboard render`): the
+// paper's centre `distance_mm` ahead of the camera, moved by `offset_mm` across the optical axis,
+// the board turned by rotation_xyz_deg(`rotation_deg`) from facing the camera squarely (its x
+// along the image's x, its y along the image's y), as the emulator's board scene places it.
+struct BoardPose {
+  double distance_mm = 0;  // 0: where the paper spans 70 % of the image's shorter side
+  Eigen::Vector3d rotation_deg = Eigen::Vector3d::Zero();
+  cv::Point2d offset_mm;
+};
+struct BoardPhoto {
+  cv::Mat image;                       // CV_8U
+  std::vector<cv::Point2d> corners;    // image positions, index = id (NaN behind the camera)
+  std::optional<cv::Point2d> origin;   // the origin mark's centre, for boards that have one
+  double distance_mm = 0;              // the pose's distance, as used
+};
+BoardPhoto render_board_photo(const BoardSpec& spec, const model::Intrinsics& intrinsics, cv::Size size,
+                              const BoardPose& pose, const RenderStyle& style);
 
 }  // namespace goniocal::chessboard

@@ -1,21 +1,26 @@
 // `goniocal pattern`, `goniocal chessboard detect`, `goniocal chessboard calibrate` (issue 7).
 #include <CLI/CLI.hpp>
 #include <cstdio>
+#include <cmath>
 #include <filesystem>
+#include <sstream>
 #include <string>
 #include <vector>
 
 #include <chrono>
 #include <nlohmann/json.hpp>
 
+#include "calib/result.h"
 #include "calib/writer.h"
 #include "chessboard/calibrate.h"
 #include "chessboard/detect.h"
 #include "chessboard/pattern.h"
+#include "chessboard/render.h"
 #include "cli/commands.h"
 #include "cli/style.h"
 #include "io/atomic_file.h"
 #include "io/error.h"
+#include "imageio/image_codec.h"
 
 namespace goniocal::cli {
 
@@ -199,6 +204,116 @@ void add_detect_command(CLI::App& parent, int& exit_code) {
 
 void add_calibrate_command(CLI::App& parent, int& exit_code);
 
+// `goniocal chessboard render`: the renderer the tests and benchmarks use (chessboard/render.h),
+// for a person: a synthetic photo of any board through a calibrated or a nominal camera.
+void add_render_command(CLI::App& parent, int& exit_code) {
+  struct Options {
+    std::string output = "view.png";
+    std::string board = "improved";
+    std::string camera;
+    std::string size = "2048x2048";
+    double pixel_pitch_um = 5.5, focal_mm = 25.0;
+    double distance_mm = 0;
+    std::vector<double> rotation_deg = {0, 0, 0}, offset_mm = {0, 0};
+    double blur_px = 0, noise = 0;
+    unsigned seed = 1;
+    std::string truth;
+  };
+  auto opts = std::make_shared<Options>();
+  auto* cmd = parent.add_subcommand(
+      "render", "A synthetic photo of a board through a camera (exact area-sampled rendering), and where its corners are");
+  cmd->add_option("-o,--output", opts->output, "image to write: .png, .tif or .pgm (-: PNG on stdout)")
+      ->capture_default_str();
+  cmd->add_option("--board", opts->board, "as for detect (plain:COLSxROWS without a size: 25 mm squares)")
+      ->capture_default_str();
+  cmd->add_option("--camera", opts->camera,
+                  "a RESULT.json whose camera (goniocal's model and image size) takes the photo; without it, a "
+                  "distortion-free camera of --image-size, --pixel-pitch-um and --focal-mm")
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--image-size", opts->size, "WxH in pixels (without --camera)")->capture_default_str();
+  cmd->add_option("--pixel-pitch-um", opts->pixel_pitch_um, "pixel pitch (without --camera)")
+      ->capture_default_str()
+      ->check(positive());
+  cmd->add_option("--focal-mm", opts->focal_mm, "focal length (without --camera)")->capture_default_str()->check(positive());
+  shown_default(cmd->add_option("--distance-mm", opts->distance_mm, "the paper's centre ahead of the camera")
+                    ->check(positive()),
+                "the paper spans 70 % of the image");
+  cmd->add_option("--rotation-deg", opts->rotation_deg, "the board turned about x, y, z from facing the camera (Rz Ry Rx)")
+      ->expected(3)
+      ->capture_default_str()
+      ->check(within(-180, 180));
+  cmd->add_option("--offset-mm", opts->offset_mm, "the paper's centre moved across the optical axis, x y")
+      ->expected(2)
+      ->capture_default_str()
+      ->check(within(-1e5, 1e5));
+  cmd->add_option("--blur", opts->blur_px, "Gaussian blur of the optics, sigma in pixels")->capture_default_str()->check(non_negative());
+  cmd->add_option("--noise", opts->noise, "additive Gaussian noise, sigma in grey levels")->capture_default_str()->check(non_negative());
+  cmd->add_option("--seed", opts->seed, "of the noise")->capture_default_str();
+  cmd->add_option("--truth", opts->truth,
+                  "also write the true corners as JSON ({board, image_width, image_height, corners [{id, x, y}] in "
+                  "the image, origin}), pixel centres at integers as detect reports them");
+  examples(cmd, {"goniocal chessboard render -o view.png --rotation-deg 20 -15 10 --truth truth.json",
+                 "goniocal chessboard render -o left.png --board plain:9x6:25 --camera RESULT.json --blur 0.8 --noise 2",
+                 "goniocal chessboard render -o - --board charuco:5x7:40:30 --image-size 1280x960 > charuco.png"});
+  cmd->callback([opts, &exit_code] {
+    const chessboard::BoardSpec board = chessboard::parse_board_spec(opts->board);
+    model::Intrinsics intrinsics;
+    cv::Size size;
+    if (!opts->camera.empty()) {
+      const calib::CalibrationResult camera = calib::read_result_json(opts->camera);
+      if (camera.camera.width <= 0 || camera.camera.height <= 0) {
+        throw Error(ErrorKind::bad_input, opts->camera + ": the calibration names no image size");
+      }
+      intrinsics = camera.intrinsics;
+      size = {camera.camera.width, camera.camera.height};
+    } else {
+      int w = 0, h = 0;
+      char x = 0;
+      std::istringstream in(opts->size);
+      if (!(in >> w >> x >> h) || x != 'x' || !in.eof() || w <= 0 || h <= 0 || w > 20000 || h > 20000) {
+        throw Error(ErrorKind::usage, "--image-size '" + opts->size + "': expected WxH up to 20000x20000, e.g. 2048x2048");
+      }
+      size = {w, h};
+      intrinsics = model::nominal_intrinsics(w, h, opts->pixel_pitch_um, opts->focal_mm);
+    }
+    chessboard::BoardPose pose;
+    pose.distance_mm = opts->distance_mm;
+    pose.rotation_deg = {opts->rotation_deg[0], opts->rotation_deg[1], opts->rotation_deg[2]};
+    pose.offset_mm = {opts->offset_mm[0], opts->offset_mm[1]};
+    chessboard::RenderStyle style;
+    style.blur_sigma = opts->blur_px;
+    style.noise_sigma = opts->noise;
+    style.seed = opts->seed;
+    const chessboard::BoardPhoto photo = chessboard::render_board_photo(board, intrinsics, size, pose, style);
+
+    nlohmann::ordered_json corners = nlohmann::ordered_json::array();
+    const cv::Rect2d image(-0.5, -0.5, size.width, size.height);
+    for (size_t id = 0; id < photo.corners.size(); ++id) {
+      const cv::Point2d& c = photo.corners[id];
+      if (std::isfinite(c.x) && image.contains(c)) corners.push_back({{"id", id}, {"x", c.x}, {"y", c.y}});
+    }
+    if (!opts->truth.empty()) {
+      nlohmann::ordered_json truth;
+      truth["board"] = board.text();
+      truth["image_width"] = size.width;
+      truth["image_height"] = size.height;
+      truth["distance_mm"] = photo.distance_mm;
+      truth["corners"] = corners;
+      truth["origin"] = photo.origin ? nlohmann::ordered_json{{"x", photo.origin->x}, {"y", photo.origin->y}}
+                                     : nlohmann::ordered_json();
+      write_output(opts->truth, truth.dump(2) + "\n");
+    }
+    if (is_stdout(opts->output)) {
+      write_output(opts->output, imageio::encode_png(photo.image));
+    } else {
+      imageio::write_image(opts->output, photo.image);
+      std::printf("wrote %s (%dx%d, %s at %.0f mm, %zu of %d corners in the image)\n", opts->output.c_str(), size.width,
+                  size.height, board.text().c_str(), photo.distance_mm, corners.size(), board.corner_count());
+    }
+    exit_code = 0;
+  });
+}
+
 }  // namespace
 
 void add_chessboard_commands(CLI::App& app, int& exit_code) {
@@ -207,7 +322,9 @@ void add_chessboard_commands(CLI::App& app, int& exit_code) {
   chessboard->require_subcommand(1);
   add_detect_command(*chessboard, exit_code);
   add_calibrate_command(*chessboard, exit_code);
-  examples(chessboard, {"goniocal chessboard detect img*.png", "goniocal chessboard calibrate img*.png -o RESULT.json"});
+  add_render_command(*chessboard, exit_code);
+  examples(chessboard, {"goniocal chessboard detect img*.png", "goniocal chessboard calibrate img*.png -o RESULT.json",
+                        "goniocal chessboard render -o view.png --rotation-deg 20 -15 10"});
 }
 
 }  // namespace goniocal::cli

@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <sys/wait.h>
@@ -198,6 +199,59 @@ TEST_F(Cli, CalibrateErrorsNameTheFiles) {
   EXPECT_NE(r.out.find("skipped " + (dir / "blank.png").string() + ": no board"), std::string::npos) << r.out;
   r = goniocal("chessboard calibrate " + (dir / "blank.png").string() + " --solver lm -o " + (dir / "x.json").string());
   EXPECT_EQ(r.code, 2);
+}
+
+// `goniocal chessboard render`: a photo of any board through a given camera; detect finds the
+// board in it with every corner where the renderer put it.
+TEST_F(Cli, RenderMakesPhotosThatDetectFindsWithTheTrueCorners) {
+  // A camera with distortion: the ground truth `goniocal simulate` writes is a RESULT.json.
+  ASSERT_EQ(goniocal("simulate -o " + (dir / "obs.csv").string() + " --truth " + (dir / "camera.json").string() +
+                     " --grid -3:3:3 --image-size 1280x960 --focal-mm 12")
+                .code,
+            0);
+  struct Case {
+    std::string args;
+    size_t corners;
+    double max_error_px;  // what each detector achieves on an exact render (ChArUco's tilted view: its own refinement)
+  };
+  const std::vector<Case> cases = {
+      {"--board improved --rotation-deg 20 -15 10 --blur 0.7 --noise 2", 20, 0.1},
+      {"--board plain:9x6:25 --camera " + (dir / "camera.json").string() + " --rotation-deg -25 10 -5", 54, 0.1},
+      {"--board charuco:5x7:40:30 --image-size 1280x960 --focal-mm 12 --rotation-deg 0 30 90", 24, 0.25},
+  };
+  for (size_t k = 0; k < cases.size(); ++k) {
+    const Case& c = cases[k];
+    const fs::path image = dir / ("view" + std::to_string(k) + ".png"), truth = dir / ("truth" + std::to_string(k) + ".json");
+    CommandResult r = goniocal("chessboard render -o " + image.string() + " --truth " + truth.string() + " " + c.args);
+    ASSERT_EQ(r.code, 0) << c.args << ": " << r.out;
+    std::ifstream in(truth);
+    const auto t = nlohmann::json::parse(in);
+    ASSERT_EQ(t["corners"].size(), c.corners) << c.args;
+    const std::string board = t["board"].get<std::string>();
+    CommandResult d = goniocal("chessboard detect --json --board " + board + " " + image.string());
+    ASSERT_EQ(d.code, 0) << d.out;
+    const auto found = nlohmann::json::parse(d.out)[0];
+    ASSERT_EQ(found["status"], "ok") << c.args << ": " << found["reason"];
+    ASSERT_EQ(found["corners"].size(), c.corners) << c.args;
+    std::map<int, cv::Point2d> expected;
+    for (const auto& e : t["corners"]) expected[e["id"].get<int>()] = {e["x"].get<double>(), e["y"].get<double>()};
+    double worst = 0;
+    for (const auto& f : found["corners"]) {
+      const int id = f["id"].get<int>();
+      ASSERT_TRUE(expected.count(id)) << c.args << ": corner id " << id;
+      worst = std::max(worst, cv::norm(expected[id] - cv::Point2d(f["x"].get<double>(), f["y"].get<double>())));
+    }
+    EXPECT_LT(worst, c.max_error_px) << c.args << ": a corner " << worst << " px from where it was rendered";
+  }
+  // The image on stdout, and bad values refused naming the flag.
+  CommandResult png = goniocal("chessboard render -o - --image-size 320x240");
+  ASSERT_EQ(png.code, 0);
+  EXPECT_EQ(png.out.substr(0, 4), "\x89PNG");
+  CommandResult bad = goniocal("chessboard render -o x.png --image-size 640 2>&1");
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_NE(bad.out.find("--image-size"), std::string::npos) << bad.out;
+  EXPECT_EQ(goniocal("chessboard render -o x.png --distance-mm -5").code, 2);
+  EXPECT_EQ(goniocal("chessboard render -o x.png --camera " + (dir / "none.json").string()).code, 2);
 }
 
 }  // namespace
