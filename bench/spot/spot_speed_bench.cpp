@@ -1,7 +1,7 @@
 // Spot centroiding speed: full-frame search and ROI centroid at 2048x2048 Mono8/Mono16 against
 // one cv::sum pass over the frame, on fresh seeded random scenes; frames per second through the pipeline; and the same
 // through Aravis's fake GigE camera on loopback (software trigger to spot result).
-//   bench_spot_speed [--no-aravis | --frames-only] [--seed N] [--scenes N]
+//   bench_spot_speed [--no-aravis | --frames-only] [--seed N] [--scenes N] [--profile WHAT] [--dump N]
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
@@ -126,6 +126,52 @@ void bench_frames(std::uint64_t seed, int scenes) {
   }
 }
 
+// --dump N: every field of find_spot's result, to 17 digits, on N random scenes per format at
+// several sizes (ROI and full frame, each estimator): two builds' outputs compared with cmp show
+// that a speed-up changed no result.
+void dump_results(std::uint64_t seed, int scenes) {
+  std::printf("# dump: %d scenes per format, seed %llu\n", scenes, (unsigned long long)seed);
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  const int sizes[][2] = {{96, 96}, {200, 150}, {640, 480}, {2048, 2048}};
+  for (int bits : {8, 16})
+    for (int k = 0; k < scenes; ++k) {
+      vision::SpotScene scene;
+      const auto& size = sizes[k % 4];
+      scene.width = size[0];
+      scene.height = size[1];
+      scene.bits = bits;
+      scene.full_scale = bits == 8 ? 255 : 4095;
+      scene.background = bits == 8 ? 5 + 30 * unit(rng) : 100 + 400 * unit(rng);
+      scene.slope_u = (unit(rng) - 0.5) * (bits == 8 ? 0.02 : 0.2);
+      scene.slope_v = (unit(rng) - 0.5) * (bits == 8 ? 0.02 : 0.2);
+      scene.read_noise = bits == 8 ? 0.5 + 2 * unit(rng) : 5 + 20 * unit(rng);
+      const double sigma = 0.6 + 2.5 * unit(rng), u = 10 + (size[0] - 20) * unit(rng), v = 10 + (size[1] - 20) * unit(rng);
+      const double peak = (bits == 8 ? 260 : 4200) * unit(rng);  // from the noise up to saturating
+      scene.spots = {{u, v, peak * 2 * M_PI * sigma * sigma, sigma,
+                      k % 5 == 4 ? vision::SpotShape::disc : vision::SpotShape::gaussian}};
+      scene.electrons_per_dn = k % 3 == 0 ? 0.0 : 1.0;
+      for (int h = 0; h < k % 4; ++h)  // hot pixels, some beside the spot
+        scene.hot_pixels.push_back({int(h == 0 ? u + 3 : (size[0] - 1) * unit(rng)), int(h == 0 ? v : (size[1] - 1) * unit(rng)),
+                                    (bits == 8 ? 200 : 3000) * unit(rng)});
+      scene.seed = rng();
+      const cv::Mat image = vision::render_spot_image(scene);
+      for (auto estimator : {vision::SpotEstimator::thresholded_centroid, vision::SpotEstimator::iterative_weighted,
+                             vision::SpotEstimator::gaussian_fit})
+        for (bool roi : {false, true}) {
+          vision::SpotOptions options;
+          options.full_scale = scene.full_scale;
+          options.estimator = estimator;
+          if (roi) options.predicted = cv::Point2d(u + 6 * unit(rng) - 3, v + 6 * unit(rng) - 3);
+          const vision::SpotResult r = vision::find_spot(image, options);
+          std::printf("%d %d %dx%d %s %s u %.17g v %.17g peak %.17g snr %.17g size %.17g flux %.17g bg %.17g noise %.17g "
+                      "px %d cand %d hot %d flags %u\n",
+                      bits, k, size[0], size[1], vision::to_string(estimator), roi ? "roi" : "full", r.u, r.v, r.peak,
+                      r.snr, r.size, r.flux, r.background, r.noise, r.pixels, r.candidates, r.hot_pixels_removed, r.flags);
+        }
+    }
+}
+
 // --profile full8|full16|roi8|roi16: one scene, find_spot in a loop for 10 s (for perf record).
 int profile_loop(const std::string& what, std::uint64_t seed) {
   const int bits = what.back() == '6' ? 16 : 8;
@@ -233,6 +279,7 @@ int main(int argc, char** argv) {
   std::uint64_t seed = std::random_device{}();
   int scenes = 9;
   std::string profile;
+  int dump = 0;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--no-aravis") aravis = false;
@@ -240,12 +287,17 @@ int main(int argc, char** argv) {
     else if (a == "--seed" && i + 1 < argc) seed = std::strtoull(argv[++i], nullptr, 10);
     else if (a == "--scenes" && i + 1 < argc) scenes = std::max(1, std::atoi(argv[++i]));
     else if (a == "--profile" && i + 1 < argc) profile = argv[++i];
+    else if (a == "--dump" && i + 1 < argc) dump = std::max(1, std::atoi(argv[++i]));
     else {
-      std::fprintf(stderr, "usage: bench_spot_speed [--no-aravis | --frames-only] [--seed N] [--scenes N]\n");
+      std::fprintf(stderr, "usage: bench_spot_speed [--no-aravis | --frames-only] [--seed N] [--scenes N] [--profile full8|full16|roi8|roi16] [--dump N]\n");
       return 2;
     }
   }
   if (!profile.empty()) return profile_loop(profile, seed);
+  if (dump) {
+    dump_results(seed, dump);
+    return 0;
+  }
   bench_frames(seed, scenes);
   if (pipeline) bench_pipeline();
   if (aravis) {
