@@ -13,7 +13,7 @@
 #include "cli/commands.h"
 #include "cli/rig_options.h"
 #include "cli/style.h"
-#include "emulator.h"
+#include "emulator_cli.h"
 #include "rig/rig_client.h"
 
 namespace goniocal::cli {

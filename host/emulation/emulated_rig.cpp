@@ -1,9 +1,5 @@
 #include "emulation/emulated_rig.h"
 
-#include <sys/socket.h>
-#include <sys/un.h>
-#include <unistd.h>
-
 #include <cmath>
 #include <cstring>
 #include <sstream>
@@ -44,14 +40,10 @@ EmulatedRig::EmulatedRig(const sim::EmulatorOptions& emulator_options, const Sce
   camera_ = std::make_unique<VirtualCamera>(camera);
   emulator_ = std::make_unique<sim::Emulator>(emulator_options);
   emulator_->add_trigger_hook([this](const sim::TriggerEvent& event) { on_trigger(event); });
+  emulator_->add_commands(kCommands, [this](const std::string& line) { return camera_command(line); });
 }
 
-EmulatedRig::~EmulatedRig() {
-  stop();
-  if (control_thread_.joinable()) control_thread_.join();
-  if (control_fd_ >= 0) ::close(control_fd_);
-  if (!control_path_.empty()) ::unlink(control_path_.c_str());
-}
+EmulatedRig::~EmulatedRig() = default;
 
 BoardInView EmulatedRig::board_at(double psi_deg, double phi_deg) const {
   // p_C = R_RC R_i p_table + t_RC, with the board's points in the table frame at zero.
@@ -99,7 +91,7 @@ void EmulatedRig::on_trigger(const sim::TriggerEvent& event) {
   camera_->trigger(spot, key);
 }
 
-std::string EmulatedRig::command(const std::string& line) {
+std::optional<std::string> EmulatedRig::camera_command(const std::string& line) {
   std::istringstream words(line);
   std::string verb;
   words >> verb;
@@ -131,50 +123,7 @@ std::string EmulatedRig::command(const std::string& line) {
            std::to_string(camera_->frames_rendered()) + " dropped " + std::to_string(camera_->frames_dropped()) +
            " ignored " + std::to_string(camera_->triggers_ignored());
   }
-  return emulator_->command(line);
-}
-
-void EmulatedRig::serve_control(const std::string& socket_path) {
-  sockaddr_un address{};
-  address.sun_family = AF_UNIX;
-  if (socket_path.size() >= sizeof address.sun_path) throw Error(ErrorKind::usage, "control socket path too long");
-  std::strcpy(address.sun_path, socket_path.c_str());
-  ::unlink(socket_path.c_str());
-  control_fd_ = ::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
-  if (control_fd_ < 0 || ::bind(control_fd_, reinterpret_cast<sockaddr*>(&address), sizeof address) != 0 ||
-      ::listen(control_fd_, 4) != 0) {
-    throw Error(ErrorKind::device, "cannot serve the control socket " + socket_path + ": " + std::strerror(errno));
-  }
-  control_path_ = socket_path;
-  control_thread_ = std::thread([this] {
-    while (!stopping_) {
-      int client = ::accept(control_fd_, nullptr, nullptr);
-      if (client < 0) continue;
-      std::string pending;
-      char buffer[512];
-      ssize_t n;
-      while ((n = ::read(client, buffer, sizeof buffer)) > 0) {
-        pending.append(buffer, static_cast<size_t>(n));
-        size_t nl;
-        while ((nl = pending.find('\n')) != std::string::npos) {
-          std::string line = pending.substr(0, nl);
-          pending.erase(0, nl + 1);
-          if (!line.empty() && line.back() == '\r') line.pop_back();
-          const std::string reply = (line.empty() ? std::string("error empty command") : command(line)) + "\n";
-          if (::write(client, reply.data(), reply.size()) < 0) break;
-        }
-      }
-      ::close(client);
-    }
-  });
-}
-
-void EmulatedRig::run() { emulator_->run(); }
-
-void EmulatedRig::stop() {
-  if (stopping_.exchange(true)) return;
-  emulator_->stop();
-  if (control_fd_ >= 0) ::shutdown(control_fd_, SHUT_RDWR);
+  return std::nullopt;
 }
 
 }  // namespace goniocal::emulation

@@ -4,12 +4,10 @@
 // Vision camera, exactly as on a real rig.
 #pragma once
 
-#include <atomic>
 #include <memory>
 #include <mutex>
 #include <optional>
 #include <string>
-#include <thread>
 
 #include "calib/simulate.h"
 #include "emulation/virtual_camera.h"
@@ -53,18 +51,14 @@ class EmulatedRig {
   VirtualCamera& camera() { return *camera_; }
   const calib::CalibrationResult& truth() const { return truth_; }
 
-  // Control commands: "led ID", "camera-drop P", "camera-vanish", and everything
-  // sim::Emulator::command() understands. Returns "ok ..." or "error ...".
-  std::string command(const std::string& line);
-
-  // Serves command() on a Unix socket, one command per line, one reply per line.
-  void serve_control(const std::string& socket_path);
-
-  void run();  // until stop()
-  void stop();
+  // The control commands it adds to the emulator's (sim::Emulator::add_commands), served on the
+  // emulator's control socket and by emulator().command().
+  static constexpr const char* kCommands = "led ID|off, camera-drop P, camera-vanish, camera-status";
 
  private:
   void on_trigger(const sim::TriggerEvent& event);
+  // "led ID|off", "camera-drop P", "camera-vanish", "camera-status"; nullopt for other lines.
+  std::optional<std::string> camera_command(const std::string& line);
 
   // The frame's board at the table's true angles (board scenes only).
   BoardInView board_at(double psi_deg, double phi_deg) const;
@@ -79,10 +73,6 @@ class EmulatedRig {
   std::unique_ptr<sim::Emulator> emulator_;
   std::mutex lit_mutex_;
   std::string lit_;
-  int control_fd_ = -1;
-  std::string control_path_;
-  std::thread control_thread_;
-  std::atomic<bool> stopping_{false};
 };
 
 }  // namespace goniocal::emulation

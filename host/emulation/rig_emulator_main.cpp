@@ -1,117 +1,80 @@
 // goniocal-rig-emulator: the whole emulated rig for the unattended run: the firmware on the
-// simulated table (as goniocal-emulator) plus the virtual GigE Vision camera that images the LED.
-//
-//   goniocal-rig-emulator [--plant FILE] [--scene FILE] [--truth-out FILE] [--ground-truth FILE]
-//                         [--control SOCKET] [--speed X|max] [--seed N] [--camera-drop P]
-//                         [--camera-serial S] [--inject CMD]... [--inject-at SECONDS CMD]...
-//                         [--inject-after WALL_SECONDS CMD]...
-//
-// --inject-at is the firmware's virtual time, --inject-after wall-clock time since start (as in
-// goniocal-emulator; both take the firmware and plant's commands).
-// Prints, one per line: "pty /dev/pts/N", "camera aravis:<device id>", "control SOCKET" (if
-// given), "truth FILE" (if given), then "ready". Control commands: those of goniocal-emulator,
-// plus "led ID|off", "camera-drop P", "camera-vanish", "camera-status".
-#include <csignal>
+// simulated table (goniocal-emulator's front: the same options, control commands and output
+// lines) plus the virtual GigE Vision camera that images the LED, with its scene options.
+// `goniocal-rig-emulator --help` documents every option.
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <stdexcept>
 #include <string>
-#include <utility>
-#include <vector>
 
 #include "calib/result.h"
 #include "emulation/emulated_rig.h"
+#include "emulator_cli.h"
 #include "io/error.h"
+#include "plant_config.h"
 
 namespace {
 
-goniocal::emulation::EmulatedRig* g_rig = nullptr;
+using goniocal::sim::EmulatorFront;
 
-void on_signal(int) {
-  if (g_rig) g_rig->stop();
-}
-
-[[noreturn]] void usage(const std::string& why) {
-  std::fprintf(stderr,
-               "goniocal-rig-emulator: %s\n"
-               "usage: goniocal-rig-emulator [--plant FILE] [--scene FILE] [--truth-out FILE] [--ground-truth FILE]\n"
-               "         [--control SOCKET] [--speed X|max] [--seed N] [--camera-drop P] [--camera-serial S]\n"
-               "         [--inject CMD]... [--inject-at VIRTUAL_SECONDS CMD]... [--inject-after WALL_SECONDS CMD]...\n",
-               why.c_str());
-  std::exit(2);
-}
-
-double number(const std::string& flag, const char* text) {
-  char* end = nullptr;
-  const double v = std::strtod(text, &end);
-  if (*text == '\0' || *end != '\0') usage(flag + " needs a number, got '" + text + "'");
-  return v;
+EmulatorFront rig_front(std::string& scene_path, std::string& truth_out, goniocal::emulation::VirtualCameraOptions& camera) {
+  EmulatorFront front;
+  front.program = "goniocal-rig-emulator";
+  front.summary = "the emulated rig: the rig firmware on a simulated two-axis table and a virtual GigE Vision camera "
+                  "imaging the LED (or a chessboard) from the table's true angles";
+  front.options = {
+      {"--scene", "FILE",
+       "what the camera sees: its model, its pose on the table, the LEDs or a board, drift (JSON; "
+       "host/emulation/emulated_rig.h)",
+       [&scene_path](const std::string& v) { scene_path = v; }},
+      {"--truth-out", "FILE", "write the scene's ground-truth calibration (RESULT.json format) before \"ready\"",
+       [&truth_out](const std::string& v) { truth_out = v; }},
+      {"--camera-drop", "P", "the share of triggers whose frame is lost, 0..1 (default 0)",
+       [&camera](const std::string& v) {
+         camera.drop_ratio = goniocal::sim::parse_number("--camera-drop", v);
+         if (!(camera.drop_ratio >= 0 && camera.drop_ratio <= 1))
+           throw std::invalid_argument("--camera-drop needs a probability 0..1, got '" + v + "'");
+       }},
+      {"--camera-serial", "S", "the camera's serial number, at most 15 characters (default goniocal-rig)",
+       [&camera](const std::string& v) {
+         if (v.empty() || v.size() > 15) throw std::invalid_argument("--camera-serial needs 1..15 characters, got '" + v + "'");
+         camera.serial = v;
+       }},
+  };
+  front.commands = std::string("and the camera's: ") + goniocal::emulation::EmulatedRig::kCommands +
+                   " (led: which of the scene's points is lit)";
+  front.prints = "\"camera aravis:DEVICE\", \"truth FILE\" (with --truth-out)";
+  front.examples = {
+      "goniocal-rig-emulator --truth-out truth.json --control /tmp/rig.sock   # then: goniocal run --port PTY --camera "
+      "aravis:DEVICE ...",
+      "goniocal-rig-emulator --scene scene.json --seed 3 --camera-drop 0.05 --inject 'link-corrupt 0.001'",
+      "goniocal-rig-emulator --no-pty --tcp 0 --reset-cause watchdog --speed max"};
+  return front;
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  goniocal::sim::EmulatorOptions emulator;
-  goniocal::emulation::VirtualCameraOptions camera;
-  std::string plant, scene_path, truth_out, control;
-  std::vector<std::string> injections;
-  std::vector<std::pair<double, std::string>> timed, timed_real;
-  for (int i = 1; i < argc; ++i) {
-    const std::string arg = argv[i];
-    auto value = [&]() -> const char* {
-      if (i + 1 >= argc) usage(arg + " needs a value");
-      return argv[++i];
-    };
-    if (arg == "--plant") plant = value();
-    else if (arg == "--scene") scene_path = value();
-    else if (arg == "--truth-out") truth_out = value();
-    else if (arg == "--ground-truth") emulator.ground_truth_path = value();
-    else if (arg == "--control") control = value();
-    else if (arg == "--speed") {
-      const std::string v = value();
-      emulator.speed = v == "max" ? 0.0 : number(arg, v.c_str());
-    } else if (arg == "--seed") {
-      emulator.seed = static_cast<uint64_t>(number(arg, value()));
-      camera.seed = emulator.seed;
-    } else if (arg == "--camera-drop") camera.drop_ratio = number(arg, value());
-    else if (arg == "--camera-serial") camera.serial = value();
-    else if (arg == "--inject") injections.emplace_back(value());
-    else if (arg == "--inject-at") {
-      const double at = number(arg, value());
-      timed.emplace_back(at, value());
-    } else if (arg == "--inject-after") {
-      const double at = number(arg, value());
-      timed_real.emplace_back(at, value());
-    } else if (arg == "--help" || arg == "-h") usage("the emulated rig: firmware, table and camera");
-    else usage("unknown argument '" + arg + "'");
-  }
+  namespace emulation = goniocal::emulation;
+  std::string scene_path, truth_out;
+  emulation::VirtualCameraOptions camera;
+  const EmulatorFront front = rig_front(scene_path, truth_out, camera);
+  goniocal::sim::EmulatorCommandLine line = goniocal::sim::parse_emulator_command_line(front, argc, argv);
+  if (line.seed_given) camera.seed = line.options.seed;
   try {
-    if (!plant.empty()) goniocal::sim::load_plant_config(plant, emulator);
-    const goniocal::emulation::Scene scene =
-        scene_path.empty() ? goniocal::emulation::Scene{} : goniocal::emulation::load_scene(scene_path);
-    goniocal::emulation::EmulatedRig rig(emulator, scene, camera);
-    for (const std::string& cmd : injections) {
-      const std::string reply = rig.command(cmd);
-      if (reply.rfind("ok", 0) != 0) usage("--inject '" + cmd + "': " + reply);
-    }
-    for (const auto& [at, cmd] : timed) rig.emulator().command_at(at, cmd);
-    for (const auto& [at, cmd] : timed_real) rig.emulator().command_after(at, cmd);
-    if (!control.empty()) rig.serve_control(control);
+    if (!line.plant_path.empty()) goniocal::sim::load_plant_config(line.plant_path, line.options);
+    const emulation::Scene scene = scene_path.empty() ? emulation::Scene{} : emulation::load_scene(scene_path);
+    emulation::EmulatedRig rig(line.options, scene, camera);
+    goniocal::sim::apply_injections(front, line, rig.emulator());
     if (!truth_out.empty()) goniocal::calib::write_result_json(truth_out, rig.truth());
-    std::printf("pty %s\n", rig.emulator().pty_path().c_str());
+    goniocal::sim::print_endpoints(rig.emulator(), line.options);
     std::printf("camera aravis:%s\n", rig.camera().device_id().c_str());
-    if (!control.empty()) std::printf("control %s\n", control.c_str());
     if (!truth_out.empty()) std::printf("truth %s\n", truth_out.c_str());
-    std::printf("ready\n");
-    std::fflush(stdout);
-    g_rig = &rig;
-    std::signal(SIGINT, on_signal);
-    std::signal(SIGTERM, on_signal);
-    std::signal(SIGPIPE, SIG_IGN);
-    rig.run();
-    g_rig = nullptr;
+    goniocal::sim::run_until_signal(rig.emulator());
     // Aravis' fake camera can block its own teardown on a stream nobody reads any more: the
     // process is ending, so leave without destructors (the OS closes sockets and the pty).
-    if (!control.empty()) std::remove(control.c_str());
+    if (!line.options.control_path.empty()) std::remove(line.options.control_path.c_str());
     std::fflush(nullptr);
     std::_Exit(0);
   } catch (const goniocal::Error& e) {
@@ -121,5 +84,4 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "goniocal-rig-emulator: error: %s\n", e.what());
     return 3;
   }
-  return 0;
 }

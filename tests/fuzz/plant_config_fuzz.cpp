@@ -3,7 +3,8 @@
 // either reads or is refused with std::runtime_error naming the file and the key (that module
 // does not use goniocal::Error; any other exception is a bug). What reads is a plant the
 // simulation can run: every value within its documented range, the start between the limit
-// switches; written back as a plant file it reads the same; and both axes, built from it and
+// switches (checked here against the documented ranges, not the reader's own table); written back
+// by the module's writer (plant_config_json) it reads the same; and both axes, built from it and
 // driven a few hundred microsteps each way, stay finite.
 #include <cmath>
 #include <cstdint>
@@ -12,46 +13,14 @@
 
 #include <nlohmann/json.hpp>
 
-#include "emulator.h"
 #include "fuzz_support.h"
+#include "plant_config.h"
 
 using namespace goniocal;
 
 namespace {
 
-struct Field {
-  const char* name;
-  double sim_axis_params::*member;
-};
-
-// The keys the file format documents (plant_config.cpp's header comment).
-const Field kFields[] = {
-    {"steps_per_rev", &sim_axis_params::steps_per_rev},
-    {"counts_per_rev", &sim_axis_params::counts_per_rev},
-    {"natural_hz", &sim_axis_params::natural_hz},
-    {"damping_ratio", &sim_axis_params::damping_ratio},
-    {"gear_error_arcsec", &sim_axis_params::gear_error_arcsec},
-    {"gear_error_period_deg", &sim_axis_params::gear_error_period_deg},
-    {"encoder_error_counts", &sim_axis_params::encoder_error_counts},
-    {"encoder_error_period_deg", &sim_axis_params::encoder_error_period_deg},
-    {"index_deg", &sim_axis_params::index_deg},
-    {"limit_neg_deg", &sim_axis_params::limit_neg_deg},
-    {"limit_pos_deg", &sim_axis_params::limit_pos_deg},
-    {"start_deg", &sim_axis_params::start_deg},
-};
-
 const char* const kAxisNames[RIG_AXIS_COUNT] = {"psi", "phi"};
-
-std::string plant_to_json(const sim::EmulatorOptions& options) {
-  nlohmann::json j;
-  for (int a = 0; a < static_cast<int>(RIG_AXIS_COUNT); ++a) {
-    nlohmann::json& axis = j["axes"][kAxisNames[a]];
-    for (const Field& f : kFields) axis[f.name] = options.axes[a].*(f.member);
-    axis["encoder_offset"] = options.axes[a].encoder_offset;
-  }
-  j["camera"] = {{"exposure_delay_us", options.exposure_delay_us}, {"exposure_us", options.exposure_us}};
-  return j.dump();
-}
 
 // load_plant_config on `text` as the file `name`; its refusals become Error(bad_input) once
 // checked to name the file, so fuzz::round_trip can judge them.
@@ -72,6 +41,9 @@ void check_axis(const sim_axis_params& p, const char* name) {
   auto within = [&](double v, double lo, double hi, const char* what) {
     if (!(v >= lo && v <= hi)) fuzz::fail(std::string(name) + "." + what + " outside its range: " + std::to_string(v));
   };
+  // The reader's own table says each key's range: what it let through keeps to it (defaults too).
+  for (const sim::PlantAxisKey& key : sim::plant_axis_keys()) within(p.*(key.field), key.min, key.max, key.name);
+  // The documented ranges, written out here: the oracle does not trust the table it checks.
   within(p.steps_per_rev, 200, 1e9, "steps_per_rev");
   within(p.counts_per_rev, 1024, 1e9, "counts_per_rev");
   within(p.natural_hz, 0.5, 2000, "natural_hz");
@@ -91,7 +63,7 @@ void check_axis(const sim_axis_params& p, const char* name) {
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
-  const auto options = fuzz::round_trip(data, size, "plant.json", read_plant, plant_to_json);
+  const auto options = fuzz::round_trip(data, size, "plant.json", read_plant, sim::plant_config_json);
   if (!options) return 0;
   for (int a = 0; a < static_cast<int>(RIG_AXIS_COUNT); ++a) check_axis(options->axes[a], kAxisNames[a]);
   if (options->exposure_us < 1) fuzz::fail("an exposure of 0 us");

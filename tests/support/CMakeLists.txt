@@ -15,3 +15,8 @@ target_link_options(goniocal_power_loss_trace PRIVATE -fno-sanitize=all)
 add_library(goniocal_power_loss STATIC power_loss.cpp)
 target_include_directories(goniocal_power_loss PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 goniocal_warnings(goniocal_power_loss)
+# goniocal_loopback_peer: a stand-in rig for the link and CLI tests (protocol endpoint, trivial
+# table), on the emulator's pty, TCP listener and link-fault injector.
+add_executable(goniocal_loopback_peer loopback_peer.cpp)
+target_link_libraries(goniocal_loopback_peer PRIVATE goniocal_protocol goniocal_sim_line)
+goniocal_warnings(goniocal_loopback_peer)

@@ -11,6 +11,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -41,10 +42,6 @@ struct EmulatorOptions {
   EmulatorOptions();
 };
 
-// Reads a plant configuration (JSON, see docs in emulator_main.cpp) into `options`; throws
-// std::runtime_error naming the file and the key on bad input.
-void load_plant_config(const std::string& path, EmulatorOptions& options);
-
 // What a trigger hook sees (see sim_trigger_info in board.h), plus the angles relative to
 // each axis' index, which is what a homed firmware reports.
 struct TriggerEvent {
@@ -52,6 +49,11 @@ struct TriggerEvent {
   double from_index_deg[RIG_AXIS_COUNT];
 };
 using TriggerHook = std::function<void(const TriggerEvent&)>;
+
+// A control command a program adds to the emulator's own (the rig emulator's camera and LED):
+// given the whole line, its reply ("ok ..." or "error ..."), or nullopt when the line is not one
+// of its commands.
+using CommandHandler = std::function<std::optional<std::string>(const std::string& line)>;
 
 class Emulator {
  public:
@@ -65,6 +67,9 @@ class Emulator {
   // Registers a callback run (in the emulator's thread) at every rising edge of the trigger
   // output. Call before run().
   void add_trigger_hook(TriggerHook hook);
+  // Adds commands to the control language, tried before the emulator's own, in the emulator's
+  // thread; `usage` names them for the error that lists every command. Call before run().
+  void add_commands(const std::string& usage, CommandHandler handler);
   // Executes one fault-injection / query command (the control socket's language); returns
   // "ok ..." or "error ...". Thread-safe: from another thread while running, the run loop
   // executes it at its next turn and this waits for the reply.
@@ -84,10 +89,5 @@ class Emulator {
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
-
-// The command line of goniocal-emulator (documented in emulator_cli.cpp): parses argv (argv[0]
-// is skipped), prints the endpoints, runs until SIGINT/SIGTERM or "quit". Returns the exit
-// code: 0, 2 for bad arguments, 3 for a bad plant file or an endpoint that cannot be opened.
-int emulator_main(int argc, char** argv);
 
 }  // namespace goniocal::sim

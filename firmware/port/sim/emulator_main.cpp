@@ -1,4 +1,4 @@
 // goniocal-emulator: the rig firmware on a simulated table, reachable over a pty (and TCP).
-#include "emulator.h"
+#include "emulator_cli.h"
 
 int main(int argc, char** argv) { return goniocal::sim::emulator_main(argc, argv); }

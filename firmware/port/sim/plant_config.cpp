@@ -16,18 +16,14 @@
 #include <stdexcept>
 #include <string>
 
-#include "emulator.h"
+#include "plant_config.h"
 
 namespace goniocal::sim {
 namespace {
 
-struct AxisKey {
-  const char* name;
-  double sim_axis_params::*field;
-  double min, max;
-};
+const char* const kAxisNames[RIG_AXIS_COUNT] = {"psi", "phi"};
 
-const AxisKey kAxisKeys[] = {
+const PlantAxisKey kAxisKeys[] = {
     {"steps_per_rev", &sim_axis_params::steps_per_rev, 200, 1e9},
     {"counts_per_rev", &sim_axis_params::counts_per_rev, 1024, 1e9},
     {"natural_hz", &sim_axis_params::natural_hz, 0.5, 2000},
@@ -65,8 +61,8 @@ void load_axis(const std::string& path, const std::string& prefix, const nlohman
       axis.encoder_offset = static_cast<int32_t>(number(path, key, it.value(), -1e9, 1e9));
       continue;
     }
-    const AxisKey* known = nullptr;
-    for (const AxisKey& k : kAxisKeys) {
+    const PlantAxisKey* known = nullptr;
+    for (const PlantAxisKey& k : kAxisKeys) {
       if (it.key() == k.name) known = &k;
     }
     if (known == nullptr) bad(path, key, "unknown key");
@@ -79,6 +75,8 @@ void load_axis(const std::string& path, const std::string& prefix, const nlohman
 }
 
 }  // namespace
+
+std::span<const PlantAxisKey> plant_axis_keys() { return kAxisKeys; }
 
 // Here rather than in emulator.cpp: the plant defaults and the file that overrides them belong
 // together, and the plant-config fuzz target (tests/fuzz/plant_config_fuzz.cpp) links this file alone.
@@ -102,7 +100,7 @@ void load_plant_config(const std::string& path, EmulatorOptions& options) {
     if (it.key() == "axes") {
       if (!it.value().is_object()) bad(path, "axes", "expected an object");
       for (auto a = it.value().begin(); a != it.value().end(); ++a) {
-        const int axis = a.key() == "psi" ? 0 : a.key() == "phi" ? 1 : -1;
+        const int axis = a.key() == kAxisNames[0] ? 0 : a.key() == kAxisNames[1] ? 1 : -1;
         if (axis < 0) bad(path, "axes." + a.key(), "unknown axis (psi or phi)");
         load_axis(path, "axes." + a.key(), a.value(), options.axes[axis]);
       }
@@ -122,6 +120,17 @@ void load_plant_config(const std::string& path, EmulatorOptions& options) {
       bad(path, it.key(), "unknown key (axes, camera)");
     }
   }
+}
+
+std::string plant_config_json(const EmulatorOptions& options) {
+  nlohmann::json j;
+  for (int a = 0; a < static_cast<int>(RIG_AXIS_COUNT); ++a) {
+    nlohmann::json& axis = j["axes"][kAxisNames[a]];
+    for (const PlantAxisKey& k : kAxisKeys) axis[k.name] = options.axes[a].*(k.field);
+    axis["encoder_offset"] = options.axes[a].encoder_offset;
+  }
+  j["camera"] = {{"exposure_delay_us", options.exposure_delay_us}, {"exposure_us", options.exposure_us}};
+  return j.dump(2) + "\n";
 }
 
 }  // namespace goniocal::sim

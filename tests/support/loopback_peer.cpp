@@ -12,16 +12,13 @@
 //   --tcp PORT               serve 127.0.0.1:PORT (0: any free port) instead of a pty
 // It prints "PTY <path>" (or "TCP 127.0.0.1:<port>") once ready, and keeps --link PATH
 // pointing at the current pty.
-#include <arpa/inet.h>
-#include <fcntl.h>
 #include <netinet/in.h>
 #include <netinet/tcp.h>
 #include <poll.h>
 #include <sys/socket.h>
-#include <csignal>
-#include <termios.h>
 #include <unistd.h>
 
+#include <csignal>
 #include <cerrno>
 #include <chrono>
 #include <cstdio>
@@ -31,7 +28,8 @@
 #include <string>
 #include <vector>
 
-#include "link/loopback_rig.h"
+#include "endpoints.h"
+#include "loopback_rig.h"
 
 namespace {
 
@@ -45,26 +43,18 @@ struct Options {
   int tcp_port = -1;  // >= 0: serve TCP on 127.0.0.1 instead of a pty (0 = any free port)
 };
 
-struct Pty {
-  int master = -1;
-  int slave = -1;  // held open so the master never sees a hang-up between host sessions
-  std::string path;
-};
+using goniocal::sim::RawPty;
 
-Pty open_pty_pair(const std::string& link_path) {
-  Pty p;
-  p.master = posix_openpt(O_RDWR | O_NOCTTY);
-  if (p.master < 0 || grantpt(p.master) != 0 || unlockpt(p.master) != 0) {
-    std::perror("goniocal_loopback_peer: posix_openpt");
+// The emulator's pty (the peer holds the slave open, so the master never sees a hang-up between
+// host sessions), and --link pointing at it.
+RawPty open_pty_pair(const std::string& link_path) {
+  RawPty p;
+  try {
+    p = goniocal::sim::open_raw_pty();
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "goniocal_loopback_peer: %s\n", e.what());
     std::exit(1);
   }
-  p.path = ptsname(p.master);
-  p.slave = ::open(p.path.c_str(), O_RDWR | O_NOCTTY);
-  termios tio{};
-  tcgetattr(p.slave, &tio);
-  cfmakeraw(&tio);
-  tcsetattr(p.slave, TCSANOW, &tio);
-  fcntl(p.master, F_SETFL, O_NONBLOCK);
   if (!link_path.empty()) {
     std::string tmp = link_path + ".new";
     ::unlink(tmp.c_str());
@@ -76,11 +66,9 @@ Pty open_pty_pair(const std::string& link_path) {
   return p;
 }
 
-void close_pty(Pty& p, const std::string& link_path) {
+void close_pty(RawPty& p, const std::string& link_path) {
   if (!link_path.empty()) ::unlink(link_path.c_str());
-  ::close(p.slave);
-  ::close(p.master);
-  p = Pty{};
+  goniocal::sim::close_pty(p);
 }
 
 [[noreturn]] void usage(const char* why) {
@@ -103,7 +91,7 @@ Options parse(int argc, char** argv) {
     if (a == "--link") o.link_path = value();
     else if (a == "--drop") o.rig.drop = std::stod(value());
     else if (a == "--corrupt") o.rig.corrupt = std::stod(value());
-    else if (a == "--seed") o.rig.seed = static_cast<unsigned>(std::stoul(value()));
+    else if (a == "--seed") o.rig.seed = std::stoull(value());
     else if (a == "--protocol-major") o.rig.protocol_major = std::stoi(value());
     else if (a == "--protocol-minor") o.rig.protocol_minor = std::stoi(value());
     else if (a == "--message-table-hash") o.rig.message_table_hash = std::stol(value(), nullptr, 16);
@@ -142,7 +130,7 @@ bool pump(goniocal::loopback::LoopbackRig& peer, int fd, NowFn now_ms) {
 }
 
 void serve_pty(goniocal::loopback::LoopbackRig& peer, const Options& options, NowFn now_ms) {
-  Pty pty = open_pty_pair(options.link_path);
+  RawPty pty = open_pty_pair(options.link_path);
   peer.set_fd(pty.master);
   std::printf("PTY %s\n", pty.path.c_str());
   std::fflush(stdout);
@@ -171,20 +159,15 @@ void serve_pty(goniocal::loopback::LoopbackRig& peer, const Options& options, No
 
 // One client at a time on 127.0.0.1 (like ser2net); a new client gets the same rig.
 void serve_tcp(goniocal::loopback::LoopbackRig& peer, const Options& options, NowFn now_ms) {
-  int listener = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
-  int one = 1;
-  ::setsockopt(listener, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one);
-  sockaddr_in addr{};
-  addr.sin_family = AF_INET;
-  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  addr.sin_port = htons(static_cast<uint16_t>(options.tcp_port));
-  if (::bind(listener, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0 || ::listen(listener, 1) != 0) {
-    std::perror("goniocal_loopback_peer: tcp");
+  int listener = -1, port = -1;
+  try {
+    listener = goniocal::sim::listen_tcp_loopback(options.tcp_port, port);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "goniocal_loopback_peer: %s\n", e.what());
     std::exit(1);
   }
-  socklen_t len = sizeof addr;
-  ::getsockname(listener, reinterpret_cast<sockaddr*>(&addr), &len);
-  std::printf("TCP 127.0.0.1:%u\n", static_cast<unsigned>(ntohs(addr.sin_port)));
+  int one = 1;
+  std::printf("TCP 127.0.0.1:%d\n", port);
   std::fflush(stdout);
   int client = -1;
   while (running(options, now_ms())) {

@@ -1,6 +1,7 @@
 // The stand-in rig of goniocal_loopback_peer: the protocol endpoint (MCU role, same library as
-// the firmware) and a trivial table model that answers every command, with optional damage to
-// the bytes on the line. Used only by loopback_peer.cpp.
+// the firmware) and a trivial table model that answers every command, with damage to the bytes on
+// the line from the emulator's own injector (firmware/port/sim/link_faults.h). Used only by
+// loopback_peer.cpp.
 #pragma once
 
 #include <poll.h>
@@ -14,13 +15,14 @@
 
 #include "goniocal/protocol/link.h"
 #include "goniocal/protocol/messages.h"
+#include "link_faults.h"
 
 namespace goniocal::loopback {
 
 // How the stand-in rig behaves (and misbehaves).
 struct RigBehaviour {
   double drop = 0, corrupt = 0;  // per byte, both directions
-  unsigned seed = 1;
+  uint64_t seed = 1;
   int protocol_major = GP_PROTOCOL_VERSION_MAJOR;  // announced in IDENTIFY
   int protocol_minor = GP_PROTOCOL_VERSION_MINOR;  // announced, and its payloads sent (older: shorter)
   long message_table_hash = -1;                    // announced in IDENTIFY; -1: this build's
@@ -39,7 +41,9 @@ struct Motion {
 
 class LoopbackRig {
  public:
-  explicit LoopbackRig(const RigBehaviour& o) : options_(o), rng_(o.seed) {
+  explicit LoopbackRig(const RigBehaviour& o) : options_(o), rng_(o.seed), faults_(o.seed) {
+    faults_.drop = o.drop;
+    faults_.corrupt = o.corrupt;
     gp_link_config config{};
     config.tx = [](void* user, const uint8_t* b, size_t n) { static_cast<LoopbackRig*>(user)->transmit(b, n); };
     config.deliver = [](void* user, uint8_t type, uint8_t seq, const uint8_t* p, size_t n) {
@@ -78,13 +82,10 @@ class LoopbackRig {
  private:
   // Drops and corrupts bytes in place; returns the new length.
   size_t damage(uint8_t* bytes, size_t n) {
-    std::uniform_real_distribution<double> u(0, 1);
     size_t w = 0;
     for (size_t i = 0; i < n; ++i) {
-      if (options_.drop > 0 && u(rng_) < options_.drop) continue;
       uint8_t b = bytes[i];
-      if (options_.corrupt > 0 && u(rng_) < options_.corrupt) b = static_cast<uint8_t>(b ^ (1u + rng_() % 255u));
-      bytes[w++] = b;
+      if (faults_.mangle(b)) bytes[w++] = b;
     }
     return w;
   }
@@ -291,7 +292,8 @@ class LoopbackRig {
   }
 
   RigBehaviour options_;
-  std::mt19937 rng_;
+  std::mt19937 rng_;  // --garbage's noise
+  goniocal::sim::LinkFaults faults_;
   gp_link link_{};
   gp_tx_slot slots_[8]{};
   int fd_ = -1;
