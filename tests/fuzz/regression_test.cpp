@@ -16,7 +16,7 @@
 #include "calib/result.h"
 #include "child_process.h"
 #include "emulation/emulated_rig.h"
-#include "emulator.h"
+#include "plant_config.h"
 #include "flash/flasher.h"
 #include "goniocal/protocol/wire.h"
 #include "io/error.h"
