@@ -11,7 +11,8 @@
 //                                         fitted over the calibrated field, with its error stated
 //   export_opencv_yaml(r, fit, path)      OpenCV FileStorage YAML: camera_matrix,
 //                                         distortion_coefficients, image_width, image_height
-//   export_mrcal_cameramodel(r, fit, path)  mrcal .cameramodel, LENSMODEL_OPENCV8 (k4..k6 = 0)
+//   export_mrcal_cameramodel(r, fit, path)  mrcal .cameramodel, LENSMODEL_OPENCV8 (k4..k6 = 0), with
+//                                         valid_intrinsics_region = observed_region(r)
 // Every RESULT.json key, with its unit: docs/result-format.md (tests/solver/result_format_test.cpp
 // fails when the writer emits a key the document does not name). A new key: add it to
 // result_to_json / result_from_json and to the document.
@@ -166,7 +167,10 @@ struct OpenCvFit {
   std::array<double, 5> distortion{};  // OpenCV order k1 k2 p1 p2 k3
   double rms_error_px = 0;   // over a grid of the calibrated field
   double max_error_px = 0;
-  std::string note;          // what the format cannot hold
+  std::string note;          // what the format cannot hold (and `extrapolation`, when set)
+  // Empty, or the warning that the observations covered too little of the image (under half of
+  // it): beyond observed_region() the exported polynomial is extrapolated.
+  std::string extrapolation;
 };
 OpenCvFit fit_opencv_model(const CalibrationResult& result);
 void export_opencv_yaml(const CalibrationResult& result, const OpenCvFit& fit,

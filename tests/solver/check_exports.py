@@ -1,6 +1,8 @@
 """Loads goniocal's exports with the real readers (mrcal, cv2) and checks that they project like
-RESULT.json's model to within the conversion error the export states.
-usage: check_exports.py RESULT.json camera.yaml camera.cameramodel"""
+RESULT.json's model to within the conversion error the export states, and that the .cameramodel
+carries the region the observations covered (mrcal's valid_intrinsics_region) and, with
+--extrapolated, the warning that the data covered too little of the image (without it: no warning).
+usage: check_exports.py RESULT.json camera.yaml camera.cameramodel [--extrapolated]"""
 import json
 import sys
 
@@ -43,6 +45,25 @@ def main():
     assert lensmodel == "LENSMODEL_OPENCV8", lensmodel
     assert list(model.imagersize()) == [result["camera"]["width"], result["camera"]["height"]]
     via_mrcal = mrcal.project(np.stack([xn, yn, np.ones_like(xn)], axis=-1), lensmodel, q)
+
+    # The region of validity: mrcal reads it as a closed contour, every accepted observation lies
+    # in it, and its corners are observations (the convex hull, nothing invented).
+    region = model.valid_intrinsics_region()
+    assert region is not None and region.shape[1] == 2 and len(region) >= 4, region
+    assert np.abs(region[0] - region[-1]).max() < 1e-9, "the region is not closed"
+    accepted = np.array([[o["u"], o["v"]] for o in result["residuals"] if not o["rejected"]], dtype=np.float32)
+    contour = region.astype(np.float32).reshape(-1, 1, 2)
+    outside = [p for p in accepted if cv2.pointPolygonTest(contour, (float(p[0]), float(p[1])), True) < -1e-2]
+    assert not outside, f"{len(outside)} observations outside valid_intrinsics_region, e.g. {outside[0]}"
+    for corner in region:
+        assert np.abs(accepted - corner).sum(axis=1).min() < 1e-3, f"region corner {corner} is no observation"
+    area = cv2.contourArea(contour) / (result["camera"]["width"] * result["camera"]["height"])
+    text = open(sys.argv[3]).read()
+    warned = "# WARNING: the observations cover" in text
+    extrapolated = "--extrapolated" in sys.argv[4:]
+    assert warned == extrapolated, f"warning {warned}, wanted {extrapolated} (the region covers {area:.0%} of the image)"
+    assert warned == (area < 0.5), f"warning {warned} for a region of {area:.0%} of the image"
+    print(f"valid_intrinsics_region: {len(region)} corners, {area:.0%} of the image, warning {warned}")
 
     e_cv = np.abs(opencv - truth).max()
     e_mrcal = np.abs(via_mrcal - truth).max()

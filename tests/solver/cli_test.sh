@@ -41,6 +41,14 @@ assert len(r['cross_validation']['groups']) == 4
 assert any('b1' in w for w in r['warnings'])
 "
 $PY "$SRC/tests/solver/check_exports.py" "$T/result.json" "$T/camera.yaml" "$T/camera.cameramodel"
+# Observations over the middle of the image only (+-4 degrees: about 640 px of 2048): the mrcal
+# export's region of validity says so, and the export warns that the polynomial is extrapolated.
+"$G" simulate -o "$T/centre.csv" --grid -4:4:0.5 --seed 5 -q
+"$G" solve "$T/centre.csv" $CAM -o "$T/centre.json" --export-opencv "$T/centre.yaml" \
+  --export-mrcal "$T/centre.cameramodel" >"$T/centre.txt" 2>&1
+grep -q "warning: export: .*the observations cover [0-9]* % of the image.*extrapolated" "$T/centre.txt" ||
+  { echo "FAIL: no extrapolation warning"; cat "$T/centre.txt"; exit 1; }
+$PY "$SRC/tests/solver/check_exports.py" "$T/centre.json" "$T/centre.yaml" "$T/centre.cameramodel" --extrapolated
 
 # Traceable: the maker, the command and the input's SHA-256 as sha256sum computes it.
 SUM=$(sha256sum "$T/obs.csv" | cut -d' ' -f1)
