@@ -12,6 +12,7 @@
 #include "io/error.h"
 #include "report/figures.h"
 #include "report/plot.h"
+#include "report/projection_uncertainty.h"
 #include "report/view_plots.h"
 
 namespace goniocal::report {
@@ -162,6 +163,67 @@ Canvas uncertainty_plot(const CalibrationResult& r) {
   return c;
 }
 
+// The projection uncertainty across the image (report/projection_uncertainty.h), as a colour
+// map with contours at the colour bar's ticks and the outline of where the observations were.
+Canvas projection_uncertainty_plot(const CalibrationResult& r, const ProjectionUncertainty& p) {
+  const UncertaintyGrid g = uncertainty_grid(p, r.camera, 48);
+  Canvas c = image_canvas(r, "Projection uncertainty (1 sigma, worst direction)", {.legend_rows = 3, .colour_bar = true});
+  const auto region = region_polygon(r);
+  std::vector<cv::Point2f> contour;
+  for (const auto& q : region) contour.emplace_back(static_cast<float>(q.x), static_cast<float>(q.y));
+  double worst = 0, worst_inside = 0, best = 1e300;
+  for (Eigen::Index j = 0; j < g.stdev_px.rows(); ++j)
+    for (Eigen::Index i = 0; i < g.stdev_px.cols(); ++i) {
+      const double s = g.stdev_px(j, i);
+      if (!std::isfinite(s)) continue;
+      worst = std::max(worst, s), best = std::min(best, s);
+      const cv::Point2f at(static_cast<float>(g.u[static_cast<size_t>(i)]), static_cast<float>(g.v[static_cast<size_t>(j)]));
+      if (contour.size() < 3 || cv::pointPolygonTest(contour, at, false) >= 0) worst_inside = std::max(worst_inside, s);
+    }
+  // The colour range: 0 to three times the worst where observed (beyond: the top colour), round.
+  double hi = std::min(worst, 3 * (worst_inside > 0 ? worst_inside : worst));
+  if (!(hi > 0)) hi = 1;
+  const double step = nice_number(hi / 5);
+  hi = std::ceil(hi / step - 1e-9) * step;
+  cv::Mat values(static_cast<int>(g.stdev_px.rows()), static_cast<int>(g.stdev_px.cols()), CV_64F);
+  for (int j = 0; j < values.rows; ++j)
+    for (int i = 0; i < values.cols; ++i) {
+      const double s = g.stdev_px(j, i);
+      values.at<double>(j, i) = std::isfinite(s) ? std::min(s, hi) : hi;
+    }
+  // The grid spans pixel centres 0..W-1; the frame spans -0.5..W-0.5 (half a pixel more).
+  cv::Mat fine;
+  cv::resize(values, fine, c.frame().size(), 0, 0, cv::INTER_LINEAR);
+  cv::Mat roi = c.image()(c.frame());
+  for (int y = 0; y < fine.rows; ++y)
+    for (int x = 0; x < fine.cols; ++x) {
+      const cv::Scalar colour = viridis(fine.at<double>(y, x) / hi);
+      roi.at<cv::Vec3b>(y, x) = cv::Vec3b(cv::saturate_cast<uchar>(colour[0]), cv::saturate_cast<uchar>(colour[1]),
+                                          cv::saturate_cast<uchar>(colour[2]));
+    }
+  c.colour_bar(0, hi, viridis, "worst-direction 1-sigma [px]");
+  for (double level : c.colour_bars().back().ticks) {
+    if (level <= 0 || level >= hi) continue;
+    cv::Mat above = fine > level;
+    std::vector<std::vector<cv::Point>> lines;
+    cv::findContours(above, lines, cv::RETR_LIST, cv::CHAIN_APPROX_SIMPLE);
+    cv::drawContours(roi, lines, -1, {0, 0, 0}, 1, cv::LINE_AA);
+  }
+  if (region.size() >= 3) {
+    std::vector<cv::Point> outline;
+    for (const auto& q : region) outline.emplace_back(c.to_pixel(q.x, q.y));
+    cv::polylines(c.image(), outline, true, {255, 255, 255}, 2, cv::LINE_AA);
+  }
+  c.axes("u [px]", "v [px]");
+  const auto d = p.distance_m();
+  c.legend(std::string(d ? "a table-fixed point " + format_number(*d, 3) + " m away" : "a table-fixed direction") +
+               " at each pixel (R_RC takes up a common rotation)", 0);
+  c.legend("white: where observations were; contours at the bar's ticks", 1);
+  c.legend(format_number(best, 2) + " px best, " + format_number(worst_inside, 2) + " px worst observed, " +
+               format_number(worst, 2) + " px worst in the image", 2);
+  return c;
+}
+
 Canvas focal_distance_plot(const CalibrationResult& r) {
   double dmin = 1e300, dmax = -1e300, amin = 1e300, amax = -1e300;
   for (const auto& f : r.per_point_fits) {
@@ -200,6 +262,12 @@ std::string summary_markdown(const CalibrationResult& r, const std::vector<std::
      << format_number(r.angular_rms_arcsec, 3) << " arcsec per coordinate); predicted angular error of a measured direction "
      << format_number(r.predicted_angular_error_arcsec, 3) << " arcsec. Observations: " << r.n_observations << ", rejected "
      << r.n_rejected << ".\n\n";
+  if (parameter_covariance(r)) {
+    const ProjectionUncertainty p(r);
+    md << "Projection uncertainty (1 sigma, worst direction; projection_uncertainty.png): "
+       << format_number(p.worst_direction_stdev(r.intrinsics[model::u0], r.intrinsics[model::v0]), 2)
+       << " px at the principal point, " << format_number(p.worst_direction_stdev(0, 0), 2) << " px at the top-left corner.\n\n";
+  }
   // Chessboard results carry the two estimates std is chosen from: shown beside it.
   const bool both = r.std_covariance && r.std_jackknife;
   auto cell = [](double v) { return std::isfinite(v) ? format_number(v, 3) : std::string("held"); };
@@ -273,6 +341,7 @@ std::vector<Figure> draw_figures(const CalibrationResult& r) {
   if (table_angles) figures.push_back({"residuals_table.png", residuals_table_plot(r)});
   figures.push_back({"distortion.png", distortion_plot(r)});
   figures.push_back({"uncertainty.png", uncertainty_plot(r)});
+  if (parameter_covariance(r)) figures.push_back({"projection_uncertainty.png", projection_uncertainty_plot(r, ProjectionUncertainty(r))});
   if (r.per_point_fits.size() >= 2) figures.push_back({"focal_vs_distance.png", focal_distance_plot(r)});
   return figures;
 }

@@ -17,7 +17,8 @@ struct ReportFiles {
 // Writes into `directory` (created if missing): spots.png (board-view results, whose residual ids
 // are "view:corner": coverage.png and view_rms.png instead, and a table of views), residuals_image.png,
 // residuals_table.png (when the observations have table angles), distortion.png,
-// uncertainty.png, focal_vs_distance.png (multi-distance sets) and report.md.
+// uncertainty.png, projection_uncertainty.png (results with a covariance: report/projection_uncertainty.h),
+// focal_vs_distance.png (multi-distance sets) and report.md.
 ReportFiles write_report(const calib::CalibrationResult& result, const std::filesystem::path& directory);
 
 }  // namespace goniocal::report
