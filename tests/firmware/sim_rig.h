@@ -25,20 +25,7 @@ class SimRig {
     }
     sim_board_init(&board, params);
     board.reset_cause = reset;
-    sim_core_hooks hooks{};
-    hooks.user = &core;
-    hooks.step_tick = [](void* u) { rig_core_step_tick(static_cast<rig_core*>(u)); };
-    hooks.index = [](void* u, uint8_t axis, int32_t count) {
-      rig_core_index(static_cast<rig_core*>(u), axis, count);
-    };
-    hooks.trigger_edge = [](void* u, uint32_t tick, int32_t a, int32_t b) {
-      rig_core_trigger_edge(static_cast<rig_core*>(u), tick, a, b);
-    };
-    hooks.exposure_edge = [](void* u, uint32_t tick, bool active) {
-      rig_core_exposure_edge(static_cast<rig_core*>(u), tick, active);
-    };
-    hooks.safety_input = [](void* u) { rig_core_safety_input(static_cast<rig_core*>(u)); };
-    sim_board_set_hooks(&board, &hooks);
+    sim_board_attach_core(&board, &core);
     rig_core_init(&core, &board.port);
     sim_board_add_trigger_hook(
         &board,

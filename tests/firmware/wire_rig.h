@@ -42,18 +42,7 @@ class WireRig {
       params[axis].index_deg = params[axis].start_deg + 0.05;
     }
     sim_board_init(&board, params);
-    sim_core_hooks hooks{};
-    hooks.user = &fw.core;
-    hooks.step_tick = [](void* u) { rig_core_step_tick(static_cast<rig_core*>(u)); };
-    hooks.index = [](void* u, uint8_t axis, int32_t count) { rig_core_index(static_cast<rig_core*>(u), axis, count); };
-    hooks.trigger_edge = [](void* u, uint32_t tick, int32_t a, int32_t b) {
-      rig_core_trigger_edge(static_cast<rig_core*>(u), tick, a, b);
-    };
-    hooks.exposure_edge = [](void* u, uint32_t tick, bool active) {
-      rig_core_exposure_edge(static_cast<rig_core*>(u), tick, active);
-    };
-    hooks.safety_input = [](void* u) { rig_core_safety_input(static_cast<rig_core*>(u)); };
-    sim_board_set_hooks(&board, &hooks);
+    sim_board_attach_core(&board, &fw.core);
     rig_core_init(&fw.core, &board.port);
     gp_link_config config{};
     config.tx = [](void* u, const uint8_t* b, size_t n) {

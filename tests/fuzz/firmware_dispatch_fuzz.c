@@ -194,16 +194,6 @@ static void run_ms(uint32_t ms) {
   sim_board_run(&board, (uint64_t)ms * 1000u, poll, NULL, 200);
 }
 
-static void hook_step_tick(void* user) { rig_core_step_tick((rig_core*)user); }
-static void hook_index(void* user, uint8_t axis, int32_t count) { rig_core_index((rig_core*)user, axis, count); }
-static void hook_trigger(void* user, uint32_t tick, int32_t a, int32_t b) {
-  rig_core_trigger_edge((rig_core*)user, tick, a, b);
-}
-static void hook_exposure(void* user, uint32_t tick, bool active) {
-  rig_core_exposure_edge((rig_core*)user, tick, active);
-}
-static void hook_safety(void* user) { rig_core_safety_input((rig_core*)user); }
-
 static void start(void) {
   sim_axis_params params[RIG_AXIS_COUNT];
   for (int axis = 0; axis < (int)RIG_AXIS_COUNT; ++axis) {
@@ -218,8 +208,7 @@ static void start(void) {
   }
   memset(&board, 0, sizeof board);
   sim_board_init(&board, params);
-  sim_core_hooks hooks = {&fw.core, hook_step_tick, hook_index, hook_trigger, hook_exposure, hook_safety};
-  sim_board_set_hooks(&board, &hooks);
+  sim_board_attach_core(&board, &fw.core);
 
   memset(&fw, 0, sizeof fw);
   rig_core_init(&fw.core, &board.port);

@@ -92,6 +92,20 @@ void sim_board_init(sim_board* b, const sim_axis_params params[RIG_AXIS_COUNT]) 
 
 void sim_board_set_hooks(sim_board* b, const sim_core_hooks* hooks) { b->hooks = *hooks; }
 
+static void core_step_tick(void* core) { rig_core_step_tick(core); }
+static void core_index(void* core, uint8_t axis, int32_t count) { rig_core_index(core, axis, count); }
+static void core_trigger_edge(void* core, uint32_t tick, int32_t psi, int32_t phi) {
+  rig_core_trigger_edge(core, tick, psi, phi);
+}
+static void core_exposure_edge(void* core, uint32_t tick, bool active) { rig_core_exposure_edge(core, tick, active); }
+static void core_safety_input(void* core) { rig_core_safety_input(core); }
+
+void sim_board_attach_core(sim_board* b, rig_core* core) {
+  const sim_core_hooks hooks = {core, core_step_tick, core_index, core_trigger_edge, core_exposure_edge,
+                                core_safety_input};
+  sim_board_set_hooks(b, &hooks);
+}
+
 bool sim_board_add_trigger_hook(sim_board* b, sim_trigger_hook hook, void* user) {
   if (b->trigger_hook_count == SIM_MAX_TRIGGER_HOOKS) return false;
   b->trigger_hooks[b->trigger_hook_count] = hook;

@@ -18,6 +18,7 @@
 
 #include "plant.h"
 #include "port/port.h"
+#include "rig/core.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -85,6 +86,10 @@ typedef struct sim_board {
 
 void sim_board_init(sim_board* board, const sim_axis_params params[RIG_AXIS_COUNT]);
 void sim_board_set_hooks(sim_board* board, const sim_core_hooks* hooks);
+/* The hooks of one rig_core instance (rig_core_step_tick, rig_core_index, ...): how the core's
+ * unit tests and the dispatch fuzz target wire a core to the board. The emulator wires the
+ * whole firmware's rig_isr_* instead. */
+void sim_board_attach_core(sim_board* board, rig_core* core);
 /* Returns false when all SIM_MAX_TRIGGER_HOOKS slots are taken. */
 bool sim_board_add_trigger_hook(sim_board* board, sim_trigger_hook hook, void* user);
 /* One step tick (10 us of virtual time). */
