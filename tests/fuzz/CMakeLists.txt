@@ -23,11 +23,11 @@ set(GONIOCAL_FUZZ_TARGETS
   protocol_decoder firmware_dispatch observations_csv plan journal result_json
   spot image_file chessboard scene plant_config firmware_image an3155)
 
-# The protocol, io, image and transport modules change often (new files): the fuzz project
-# compiles the sources the main build lists for them, as static libraries, so the link takes only what the
-# targets use.
+# The firmware core, protocol, io, image and transport modules change often (new files): the fuzz
+# project compiles the sources the main build lists for them, as static libraries, so the link
+# takes only what the targets use.
 set(module_sources)
-foreach(module protocol io imageio vision chessboard transport)
+foreach(module fw_core protocol io imageio vision chessboard transport)
   get_target_property(dir goniocal_${module} SOURCE_DIR)
   get_target_property(files goniocal_${module} SOURCES)
   list(TRANSFORM files PREPEND ${dir}/)

@@ -25,7 +25,7 @@ find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc calib3d features2d aruc
 find_package(PNG REQUIRED)
 find_package(TIFF REQUIRED)
 find_package(JPEG REQUIRED)
-if(NOT GONIOCAL_FUZZ_protocol_SOURCES OR NOT GONIOCAL_FUZZ_vision_SOURCES OR NOT GONIOCAL_FUZZ_chessboard_SOURCES OR NOT GONIOCAL_FUZZ_transport_SOURCES)
+if(NOT GONIOCAL_FUZZ_fw_core_SOURCES OR NOT GONIOCAL_FUZZ_protocol_SOURCES OR NOT GONIOCAL_FUZZ_vision_SOURCES OR NOT GONIOCAL_FUZZ_chessboard_SOURCES OR NOT GONIOCAL_FUZZ_transport_SOURCES)
   message(FATAL_ERROR "configure through the main build (GONIOCAL_FUZZ=ON): it passes the module sources")
 endif()
 find_package(nlohmann_json 3.11 REQUIRED)
@@ -40,10 +40,7 @@ include_directories(SYSTEM ${OpenCV_INCLUDE_DIRS})
 add_library(fz_protocol OBJECT ${GONIOCAL_FUZZ_protocol_SOURCES})
 target_include_directories(fz_protocol PUBLIC ${src}/protocol/include)
 
-set(firmware_sources config.c core.c dispatch.c events.c firmware.c homing.c motion.c profile.c
-    safety.c trigger.c)
-list(TRANSFORM firmware_sources PREPEND ${src}/firmware/core/)
-add_library(fz_firmware OBJECT ${firmware_sources})
+add_library(fz_firmware OBJECT ${GONIOCAL_FUZZ_fw_core_SOURCES})
 target_include_directories(fz_firmware PUBLIC ${src}/firmware/include ${src}/firmware/core
                            ${src}/firmware/port/sim)
 target_link_libraries(fz_firmware PUBLIC fz_protocol)
