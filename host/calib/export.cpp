@@ -169,6 +169,14 @@ void export_opencv_yaml(const CalibrationResult& r, const OpenCvFit& fit, const 
   fs << "conversion_rms_error_px" << fit.rms_error_px;
   fs << "conversion_max_error_px" << fit.max_error_px;
   fs << "conversion_note" << fit.note;
+  // Where the observations were (the .cameramodel's valid_intrinsics_region): N x 2, closed.
+  const auto region = observed_region(r);
+  if (!region.empty()) {
+    cv::Mat contour(static_cast<int>(region.size()), 2, CV_64F);
+    for (int k = 0; k < contour.rows; ++k)
+      contour.at<double>(k, 0) = region[static_cast<size_t>(k)][0], contour.at<double>(k, 1) = region[static_cast<size_t>(k)][1];
+    fs << "valid_intrinsics_region" << contour;
+  }
   io::write_file_atomically(path, fs.releaseAndGetString());
 }
 

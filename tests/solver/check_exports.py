@@ -57,6 +57,8 @@ def main():
     assert not outside, f"{len(outside)} observations outside valid_intrinsics_region, e.g. {outside[0]}"
     for corner in region:
         assert np.abs(accepted - corner).sum(axis=1).min() < 1e-3, f"region corner {corner} is no observation"
+    yaml_region = fs.getNode("valid_intrinsics_region").mat()
+    assert yaml_region is not None and np.abs(yaml_region - region).max() < 1e-6, "camera.yaml's region differs"
     area = cv2.contourArea(contour) / (result["camera"]["width"] * result["camera"]["height"])
     text = open(sys.argv[3]).read()
     warned = "# WARNING: the observations cover" in text
