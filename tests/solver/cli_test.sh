@@ -64,9 +64,11 @@ assert r['status'] == 'ok' and r['failure'] == []
 "
 
 "$G" report "$T/result.json" --dir "$T/report"
-for f in report.md spots.png residuals_image.png residuals_table.png distortion.png uncertainty.png; do
+for f in report.md spots.png residuals_image.png residuals_table.png distortion.png uncertainty.png projection_uncertainty.png; do
   test -s "$T/report/$f" || { echo "FAIL: report lacks $f"; exit 1; }
 done
+grep -q "^Projection uncertainty (1 sigma, worst direction; projection_uncertainty.png): [0-9.e+-]* px at the principal point" \
+  "$T/report/report.md" || { echo "FAIL: report.md does not quote the projection uncertainty"; exit 1; }
 
 # A run directory with observations.csv is accepted.
 mkdir "$T/run"
