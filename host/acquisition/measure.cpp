@@ -65,7 +65,9 @@ void Session::prime_stream() {
 template <typename RigStep>
 rig::Triggered Session::rig_step(const PlannedPosition& position, RigStep&& step) {
   try {
-    return step();
+    const rig::Triggered triggered = step();
+    last_triggered_ns_ = now_ns();  // the TRIGGERED event is in: the host's part of the position starts
+    return triggered;
   } catch (const rig::SettleTimeout& e) {
     // A table that did not settle in time is worth another try; a limit, an E-stop or a
     // driver fault needs a person.

@@ -315,7 +315,8 @@ RunSummary Session::measure_all() {
     for (int attempt = 1;; ++attempt) {
       try {
         Observation o = board_ ? measure_board_view(position) : measure(position);
-        journal_->append(o);
+        journal_->append(o);  // fdatasync'd
+        summary_.host_ms_per_position.push_back(static_cast<double>(now_ns() - last_triggered_ns_) * 1e-6);
         done.insert(position.index);
         summary_.positions_measured++;
         event("position", position_event(o, done.size(), all.size()));

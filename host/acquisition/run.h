@@ -14,6 +14,7 @@
 #include <functional>
 #include <map>
 #include <string>
+#include <vector>
 
 #include "acquisition/plan.h"
 
@@ -41,6 +42,10 @@ struct RunSummary {
   size_t attempts_redone = 0;     // positions tried again (lost frame, no spot, link retry)
   std::map<std::string, size_t> retries;  // attempts_redone by cause (see run_stats.json)
   size_t camera_reopens = 0;
+  // Host time of each position measured this session, ms: from the TRIGGERED event of its last
+  // exposure (the rig client handing it over) to its journal line fdatasync'd; run_stats.json
+  // gives count, median, p99 and max.
+  std::vector<double> host_ms_per_position;
   double max_drift_px = 0;        // largest zero-position spot drift
   std::filesystem::path result;   // RESULT.json; empty when stopped on request
   // Set when SIGINT or SIGTERM stopped the run after the position in hand (stop_request.h):

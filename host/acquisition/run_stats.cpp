@@ -1,6 +1,8 @@
 // run_stats.json: see run_stats.h.
 #include "acquisition/run_stats.h"
 
+#include <algorithm>
+#include <cmath>
 #include <fstream>
 #include <nlohmann/json.hpp>
 
@@ -30,6 +32,14 @@ void append_session_stats(const std::filesystem::path& directory, const SessionS
                   {"attempts_redone", summary.attempts_redone},
                   {"retries", summary.retries},
                   {"camera_reopens", summary.camera_reopens}};
+  if (!summary.host_ms_per_position.empty()) {
+    std::vector<double> ms = summary.host_ms_per_position;
+    std::sort(ms.begin(), ms.end());
+    auto rank = [&](double q) {  // nearest rank
+      return ms[static_cast<size_t>(std::ceil(q * static_cast<double>(ms.size()))) - 1];
+    };
+    session["host_ms_per_position"] = {{"count", ms.size()}, {"median", rank(0.5)}, {"p99", rank(0.99)}, {"max", ms.back()}};
+  }
   if (s.link) {
     const link::LinkHealth& h = *s.link;
     session["link"] = {{"frames_received", h.host.frames_received}, {"frames_sent", h.host.frames_sent},

@@ -1,5 +1,6 @@
 // run_stats.json: what each session of a run went through (positions measured and kept, retries
-// by cause, the link's and the camera's counters, how it ended), appended session by session.
+// by cause, the host's time per position, the link's and the camera's counters, how it ended),
+// appended session by session.
 #pragma once
 
 #include <filesystem>

@@ -129,6 +129,7 @@ class Session {
   std::optional<Observation> last_measured_;             // from the journal, on resume
   std::optional<chessboard::BoardSpec> board_;           // a board plan's board
   RunSummary summary_;
+  uint64_t last_triggered_ns_ = 0;  // when rig_step last handed over a TRIGGERED event
 };
 
 }  // namespace goniocal::acquisition

@@ -33,6 +33,17 @@ std::vector<std::string> with(std::vector<std::string> a, const std::vector<std:
   return a;
 }
 
+// run_stats.json's host time per position (TRIGGERED received -> journal line synced): one time
+// per position measured, ordered statistics (what they are is for docs/BENCHMARKS.md, not a test).
+void expect_host_times(const nlohmann::json& session, size_t measured) {
+  ASSERT_TRUE(session.contains("host_ms_per_position")) << session.dump();
+  const nlohmann::json& t = session["host_ms_per_position"];
+  EXPECT_EQ(t["count"].get<size_t>(), measured);
+  EXPECT_GT(t["median"].get<double>(), 0.0);
+  EXPECT_LE(t["median"].get<double>(), t["p99"].get<double>());
+  EXPECT_LE(t["p99"].get<double>(), t["max"].get<double>());
+}
+
 // --log-json's output: every line one JSON object with "event", "utc" and "t_s".
 std::vector<nlohmann::json> events_in(const std::string& text) {
   std::vector<nlohmann::json> events;
@@ -136,6 +147,7 @@ TEST(RunEndToEnd, AGridIsMeasuredSolvedAndMatchesTheGroundTruth) {
   EXPECT_EQ(session["positions_planned"].get<size_t>(), journal.observations.size());
   EXPECT_GE(session["camera"]["frames"].get<size_t>(), journal.observations.size());
   EXPECT_GT(session["link"]["frames_received"].get<size_t>(), journal.observations.size());
+  expect_host_times(session, journal.observations.size());
 }
 
 // Beyond the published method: two LEDs at measured distances as two passes of one run, the
@@ -313,6 +325,7 @@ TEST(RunEndToEnd, ARigFaultStopsTheRunWithInstructionsAndKeepsTheJournal) {
   EXPECT_EQ(stats["sessions"][0]["ended"], "stopped");
   EXPECT_NE(stats["sessions"][0]["reason"].get<std::string>().find("--resume"), std::string::npos);
   EXPECT_EQ(stats["sessions"][0]["positions_measured"].get<size_t>(), journal.observations.size());
+  expect_host_times(stats["sessions"][0], journal.observations.size());
 }
 
 // --log-json FILE for other tools: a camera that drops frames costs retries, each one an event
