@@ -1,14 +1,21 @@
-// RigLink through libserialport, the path real serial ports take, against the loop-back peer on
-// a pty. Runs under LD_PRELOAD of tests/cli/serialport_shim.c (see CMakeLists.txt), which lets
-// libserialport open the pty under the name /dev/ttyGONIOCAL0.
+// libserialport's open (settings, exclusive use) and RigLink through it, the path real serial
+// ports take, on a pty (the loop-back peer's for the link). Runs under LD_PRELOAD of
+// tests/cli/serialport_shim.c (see CMakeLists.txt), which lets libserialport open the pty under
+// the name /dev/ttyGONIOCAL0.
 #include <gtest/gtest.h>
+
+#include <fcntl.h>
+#include <unistd.h>
 
 #include <cstdlib>
 #include <filesystem>
 #include <string>
+#include <vector>
 
+#include "io/error.h"
 #include "link/rig_link.h"
 #include "peer_process.h"
+#include "transport/transport.h"
 
 namespace goniocal::link {
 namespace {
@@ -26,6 +33,40 @@ std::string pointing_shim_at(const std::string& target) {
   ::setenv("GONIOCAL_SHIM_PORT", shim_port, 1);
   ::setenv("GONIOCAL_SHIM_TARGET", target.c_str(), 1);
   return std::string("serial:") + shim_port;
+}
+
+// Why opening `name` fails: the message of the device error it throws ("" when it opens).
+std::string open_failure(const std::string& name, const transport::SerialSettings& settings) {
+  try {
+    transport::open_serial_port(name, settings);
+  } catch (const Error& e) {
+    EXPECT_EQ(e.kind(), ErrorKind::device) << e.what();
+    return e.what();
+  }
+  return "";
+}
+
+TEST(SerialPortTransport, OpensWithSettingsIsExclusiveAndAFailedOpenReleasesThePort) {
+  const int master = ::posix_openpt(O_RDWR | O_NOCTTY);
+  ASSERT_GE(master, 0);
+  ASSERT_EQ(::grantpt(master), 0);
+  ASSERT_EQ(::unlockpt(master), 0);
+  const std::string name = pointing_shim_at(::ptsname(master)).substr(std::string("serial:").size());
+  transport::SerialSettings settings;
+  settings.baud = 57600;  // parity none: even parity on a pty gets "Invalid argument"
+  auto t = transport::open_serial_port(name, settings);
+  EXPECT_EQ(t->description(), "serial " + name);
+  std::vector<uint8_t> buf(16);
+  EXPECT_EQ(t->read(buf, 20ms), 0u) << "a quiet line times out with 0 bytes";
+  const std::string second = open_failure(name, settings);
+  EXPECT_NE(second.find("in use"), std::string::npos) << second;
+  settings.data_bits = 9;  // libserialport refuses it: the settings' error path
+  t.reset();
+  const std::string refused = open_failure(name, settings);
+  EXPECT_NE(refused.find("cannot set data bits on " + name), std::string::npos) << refused;
+  settings.data_bits = 8;
+  EXPECT_EQ(open_failure(name, settings), "") << "the failed open released the port";
+  ::close(master);
 }
 
 TEST(SerialPortLink, CommandsRunExactlyOnceOverALossyLine) {

@@ -1,5 +1,5 @@
-// The transports on real parts: pty pairs, a TCP socket on loopback, and libserialport on the
-// serial ports this machine has (listing, opening, settings, timeouts, exclusive use).
+// The transports on real parts: pty pairs, a TCP socket on loopback, and libserialport's listing
+// of this machine's serial ports (opening one through libserialport: serialport_shim_test.cpp).
 #include <gtest/gtest.h>
 
 #include <arpa/inet.h>
@@ -9,7 +9,6 @@
 #include <unistd.h>
 
 #include <chrono>
-#include <cstdlib>
 #include <string>
 #include <thread>
 #include <vector>
@@ -118,9 +117,10 @@ TEST(SerialPortTransport, LibserialportRefusesAPtyWithAClearMessage) {
   EXPECT_NE(message.find("pseudo-terminal"), std::string::npos) << message;
 }
 
-TEST(SerialPortTransport, ListsAndOpensThisMachinesPorts) {
-  std::vector<PortInfo> ports = list_serial_ports();
-  for (const PortInfo& p : ports) {
+TEST(SerialPortTransport, ListsThisMachinesPortsButNoPty) {
+  // Opening, settings and the lock are tested on a pty through libserialport under the shim
+  // (serialport_shim_test.cpp): every machine has ptys, not every machine has a serial port.
+  for (const PortInfo& p : list_serial_ports()) {
     EXPECT_FALSE(p.name.empty());
     EXPECT_TRUE(p.kind == "usb" || p.kind == "native" || p.kind == "bluetooth") << p.kind;
     if (p.kind == "usb") {
@@ -128,33 +128,6 @@ TEST(SerialPortTransport, ListsAndOpensThisMachinesPorts) {
     }
     EXPECT_FALSE(is_pty(p.name)) << "libserialport never lists ptys";
   }
-  // A native UART without a device behind it (e.g. ttyS0 of a VM): open it through
-  // libserialport with settings, read nothing, and see the lock refuse a second user.
-  // Nothing is written: the line may be a console.
-  const char* chosen = std::getenv("GONIOCAL_TEST_SERIAL_PORT");
-  std::string name = chosen != nullptr ? chosen : (ports.empty() ? "" : ports.front().name);
-  if (name.empty()) GTEST_SKIP() << "this machine has no serial port";
-  SerialSettings settings;
-  settings.baud = 57600;
-  settings.parity = Parity::even;
-  std::unique_ptr<Transport> t;
-  try {
-    t = open_serial_port(name, settings);
-  } catch (const Error& e) {
-    GTEST_SKIP() << name << " cannot be opened here: " << e.what();
-  }
-  EXPECT_EQ(t->description(), "serial " + name);
-  Bytes buf(16);
-  EXPECT_EQ(t->read(buf, 20ms), 0u);
-  std::string message;
-  EXPECT_EQ(kind_of([&] { open_serial_port(name, settings); }, &message), ErrorKind::device);
-  EXPECT_NE(message.find("in use"), std::string::npos) << message;
-  settings.data_bits = 9;  // libserialport refuses it: the settings' error path
-  t.reset();
-  EXPECT_EQ(kind_of([&] { open_serial_port(name, settings); }, &message), ErrorKind::device);
-  EXPECT_NE(message.find("cannot set data bits on " + name), std::string::npos) << message;
-  settings.data_bits = 8;
-  EXPECT_NO_THROW(open_serial_port(name, settings)) << "the failed open released the port";
 }
 
 TEST(TcpTransport, RoundTripAndClosedPeer) {
