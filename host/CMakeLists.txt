@@ -1,12 +1,12 @@
-# One static library per module; each module's CMakeLists declares its own public/private links.
-# Modules: io (errors, atomic files, journals), transport, link, rig, imageio (PNG, TIFF, PGM
-# files), camera, vision (spot),
-# chessboard, model (the camera model), calib (solvers), report (plots), flash (AN3155),
-# acquisition; cli holds the thin `goniocal` front end.
+# One static library per module, added in dependency order; each module's CMakeLists declares its
+# own public/private links. Modules: io (errors, atomic files, durable directories, SHA-256, provenance),
+# transport (pty, serial port, TCP), link (the protocol client), rig (RigClient, the rig API),
+# flash (AN3155), imageio (PNG, TIFF, PGM, JPEG files), camera, vision (spot), chessboard, model
+# (the camera model), calib (solvers, the calibration writer), report (plots), acquisition (the
+# run), emulation (the emulated rig with its virtual camera), web (the HTTP server of the pages);
+# cli holds the thin `goniocal` front end.
 set(GONIOCAL_HOST_MODULES io transport link rig flash imageio camera vision chessboard model calib report acquisition emulation web)
 foreach(module IN LISTS GONIOCAL_HOST_MODULES)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
-    add_subdirectory(${module})
-  endif()
+  add_subdirectory(${module})  # in dependency order; a missing module is a configure error
 endforeach()
 add_subdirectory(cli)

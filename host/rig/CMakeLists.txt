@@ -1,8 +1,5 @@
 # rig: the rig controller as host programs use it (RigClient over link::RigLink). Parameter names,
 # units and ranges come from the protocol's table (goniocal/protocol/params.h).
-if(NOT TARGET goniocal_link)
-  return()  # the link module comes first; without it there is nothing to build on
-endif()
 add_library(goniocal_rig STATIC rig_client.cpp)
 target_include_directories(goniocal_rig PUBLIC ${PROJECT_SOURCE_DIR}/host)
 target_link_libraries(goniocal_rig PUBLIC goniocal_link goniocal_io)

@@ -1,8 +1,5 @@
 # Hardware-in-the-loop tests: the host (RigClient, the goniocal CLI) against goniocal-emulator
 # over real ptys; faults injected through the emulator's control socket.
-if(NOT TARGET goniocal_rig OR NOT TARGET goniocal-emulator)
-  return()
-endif()
 goniocal_add_gtest(emulator_hil_tests emulator
   SOURCES hil_test.cpp window_test.cpp
   LIBS goniocal_rig goniocal_test_support nlohmann_json::nlohmann_json
