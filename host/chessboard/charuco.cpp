@@ -203,8 +203,13 @@ PageDrawing charuco_drawing(const CharucoBoard& board, PageSize page) {
   char what[160];
   std::snprintf(what, sizeof what, "ChArUco board: %dx%d squares of %g mm, markers %g mm, %s", board.cols, board.rows,
                 board.square_mm, board.marker_mm, board.dictionary.c_str());
-  return {p.width_mm, p.height_mm, {(p.width_mm - bw) / 2, (p.height_mm - bh) / 2}, board.square_mm,
-          ink_polygons(*make_ink(board)), what};
+  PageDrawing drawing{p.width_mm, p.height_mm, {(p.width_mm - bw) / 2, (p.height_mm - bh) / 2}, board.square_mm,
+                      ink_polygons(*make_ink(board)), what, {}, {}, {}, {}};
+  char spec[160];
+  std::snprintf(spec, sizeof spec, "charuco:%dx%d:%g:%g:%s", board.cols, board.rows, board.square_mm, board.marker_mm,
+                board.dictionary.c_str());
+  add_sheet_marks(drawing, spec, what);
+  return drawing;
 }
 
 std::string charuco_svg(const CharucoBoard& board, PageSize page) { return drawing_svg(charuco_drawing(board, page)); }
@@ -235,6 +240,7 @@ std::string charuco_json(const CharucoBoard& board, PageSize page) {
     markers.push_back({{"id", cvb->ids[m]}, {"corners_mm", pts}});
   }
   j["markers"] = markers;
+  add_sheet_marks_json(j, paged);
   return j.dump(2) + "\n";
 }
 

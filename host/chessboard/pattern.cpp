@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "io/error.h"
+#include "io/provenance.h"
 
 namespace goniocal::chessboard {
 
@@ -200,15 +201,118 @@ std::string drawing_svg(const PageDrawing& drawing) {
     }
     svg << "\"/>\n";
   }
-  svg << "</g>\n</svg>\n";
+  for (const Polygon& poly : drawing.page_ink) {
+    svg << "<polygon points=\"";
+    for (std::size_t i = 0; i < poly.vertices.size(); ++i) {
+      svg << (i ? " " : "") << mm(poly.vertices[i].x) << ',' << mm(poly.vertices[i].y);
+    }
+    svg << "\"/>\n";
+  }
+  svg << "</g>\n";
+  for (const SheetText& t : drawing.texts) {
+    svg << "<text x=\"" << mm(t.at_mm.x) << "\" y=\"" << mm(t.at_mm.y) << "\" font-size=\"" << mm(t.size_mm)
+        << "\" font-family=\"DejaVu Sans, Helvetica, Arial, sans-serif\" fill=\"#000\"";
+    if (t.vertical) svg << " transform=\"rotate(-90 " << mm(t.at_mm.x) << ' ' << mm(t.at_mm.y) << ")\"";
+    svg << '>';
+    for (char c : t.text) {
+      if (c == '&') svg << "&amp;";
+      else if (c == '<') svg << "&lt;";
+      else if (c == '>') svg << "&gt;";
+      else svg << c;
+    }
+    svg << "</text>\n";
+  }
+  svg << "</svg>\n";
   return svg.str();
 }
 
+namespace {
+
+// The bounding box of the board's ink on the page, millimetres.
+cv::Rect2d ink_box_mm(const PageDrawing& d) {
+  double x0 = d.width_mm, y0 = d.height_mm, x1 = 0, y1 = 0;
+  for (const Polygon& poly : d.ink) {
+    for (const cv::Point2d& v : poly.vertices) {
+      const cv::Point2d p = d.to_page_mm(v);
+      x0 = std::min(x0, p.x), y0 = std::min(y0, p.y), x1 = std::max(x1, p.x), y1 = std::max(y1, p.y);
+    }
+  }
+  return {x0, y0, x1 - x0, y1 - y0};
+}
+
+}  // namespace
+
+double PageDrawing::board_margin_mm() const {
+  const cv::Rect2d box = ink_box_mm(*this);
+  return std::min({box.x, box.y, width_mm - box.x - box.width, height_mm - box.y - box.height});
+}
+
+void add_sheet_marks(PageDrawing& d, const std::string& spec, const std::string& what) {
+  const cv::Rect2d box = ink_box_mm(d);
+  constexpr double m = kSheetMarginMm, clearance = 4.0, text = 3.0, tick = 2.0, bar = 1.0, tick_width = 0.5;
+  const std::string label = "goniocal " + io::build_info().version + "  |  --board " + spec + "  |  " + what +
+                            "  |  print at 100 %: the bar is 100 mm long";
+  const double below = d.height_mm - box.y - box.height, left = box.x, right = d.width_mm - box.x - box.width;
+  const double need_below = m + clearance + text + 1.0 + tick + bar, need_left = m + clearance + text,
+               need_right = m + clearance + tick + bar;
+  // Both are centred on the board's side: their ends stay far from the corners where the board's
+  // bars meet, so the detector never takes them for one of its four bars.
+  const double label_mm = 0.52 * text * static_cast<double>(label.size());  // about, in a sans-serif font
+  if (below >= need_below && d.width_mm - 2 * m >= kCheckBarMm) {
+    // Below the board: the bar on the bottom margin, its ticks every 10 mm above it, the label above them.
+    const double centre = box.x + box.width / 2;
+    const double bx = std::clamp(centre - kCheckBarMm / 2, m, d.width_mm - m - kCheckBarMm), by = d.height_mm - m - bar;
+    d.check_bar = CheckBar{{bx, by, kCheckBarMm, bar}, false};
+    d.page_ink.push_back(rect_polygon(d.check_bar->rect_mm));
+    for (int k = 0; k <= 10; ++k) {
+      const double x = bx + 10.0 * k - (k == 0 ? 0 : k == 10 ? tick_width : tick_width / 2);
+      d.page_ink.push_back(rect_polygon({x, by - tick, tick_width, tick}));
+    }
+    d.texts.push_back({label, {std::max(m, centre - label_mm / 2), by - tick - 1.0}, text, false});
+    return;
+  }
+  if (left >= need_left && right >= need_right && d.height_mm - 2 * m >= kCheckBarMm) {
+    // Beside it: the bar along the right margin with its ticks towards the board, the label
+    // along the left margin reading upwards.
+    const double centre = box.y + box.height / 2, bx = d.width_mm - m - bar;
+    const double bottom = std::clamp(centre + kCheckBarMm / 2, m + kCheckBarMm, d.height_mm - m);
+    d.check_bar = CheckBar{{bx, bottom - kCheckBarMm, bar, kCheckBarMm}, true};
+    d.page_ink.push_back(rect_polygon(d.check_bar->rect_mm));
+    for (int k = 0; k <= 10; ++k) {
+      const double y = bottom - 10.0 * k - (k == 0 ? tick_width : k == 10 ? 0 : tick_width / 2);
+      d.page_ink.push_back(rect_polygon({bx - tick, y, tick, tick_width}));
+    }
+    d.texts.push_back({label, {m + 0.8 * text, std::min(d.height_mm - m, centre + label_mm / 2)}, text, true});
+    return;
+  }
+  char buf[400];
+  std::snprintf(buf, sizeof buf,
+                "no room for the label and the 100 mm check bar %g mm from the page's edges: the board leaves %.1f mm "
+                "below it and %.1f / %.1f mm beside it (needed: %.1f below, or %.1f and %.1f beside); smaller squares "
+                "or a larger --page make room",
+                m, below, left, right, need_below, need_left, need_right);
+  d.marks_note = buf;
+}
+
+void add_sheet_marks_json(nlohmann::ordered_json& j, const PageDrawing& drawing) {
+  if (drawing.check_bar) {
+    const cv::Rect2d& r = drawing.check_bar->rect_mm;
+    j["check_bar"] = {{"length_mm", kCheckBarMm}, {"vertical", drawing.check_bar->vertical}, {"x_mm", r.x},
+                      {"y_mm", r.y},             {"width_mm", r.width},                     {"height_mm", r.height}};
+  }
+  if (!drawing.texts.empty()) j["label"] = drawing.texts.front().text;
+  j["board_margin_mm"] = drawing.board_margin_mm();
+}
+
+
 PageDrawing page_drawing(const PagedBoard& paged) {
   const ImprovedBoard& b = paged.board;
-  return {paged.page_width_mm, paged.page_height_mm, paged.board_origin_mm, b.square_mm, b.black_polygons(),
-          "improved chessboard: " + std::to_string(b.cols) + "x" + std::to_string(b.rows) + " squares of " +
-              mm(b.square_mm) + " mm"};
+  const std::string squares = std::to_string(b.cols) + "x" + std::to_string(b.rows) + " squares of " + mm(b.square_mm) + " mm";
+  PageDrawing drawing{paged.page_width_mm, paged.page_height_mm, paged.board_origin_mm, b.square_mm, b.black_polygons(),
+                      "improved chessboard: " + squares, {}, {}, {}, {}};
+  add_sheet_marks(drawing, "improved:" + std::to_string(b.cols) + "x" + std::to_string(b.rows) + ":" + mm(b.square_mm),
+                  "improved chessboard, " + squares);
+  return drawing;
 }
 
 std::string pattern_svg(const PagedBoard& paged) { return drawing_svg(page_drawing(paged)); }
@@ -254,6 +358,7 @@ std::string pattern_json(const PagedBoard& paged) {
                     {"height_mm", bar.rect.height * b.square_mm}});
   }
   j["bars"] = bars;
+  add_sheet_marks_json(j, page_drawing(paged));
   return j.dump(2) + "\n";
 }
 
@@ -271,13 +376,32 @@ std::string drawing_pdf(const PageDrawing& drawing) {
     }
     content << "h f\n";
   }
+  for (const Polygon& poly : drawing.page_ink) {
+    for (std::size_t i = 0; i < poly.vertices.size(); ++i) {
+      const cv::Point2d& p = poly.vertices[i];
+      content << mm(p.x * kPointsPerMm) << ' ' << mm((drawing.height_mm - p.y) * kPointsPerMm) << (i ? " l\n" : " m\n");
+    }
+    content << "h f\n";
+  }
+  for (const SheetText& t : drawing.texts) {
+    std::string escaped;
+    for (char c : t.text) {
+      if (c == '(' || c == ')' || c == '\\') escaped += '\\';
+      escaped += c;
+    }
+    const std::string x = mm(t.at_mm.x * kPointsPerMm), y = mm((drawing.height_mm - t.at_mm.y) * kPointsPerMm);
+    content << "BT /F1 " << mm(t.size_mm * kPointsPerMm) << " Tf " << (t.vertical ? "0 1 -1 0 " : "1 0 0 1 ") << x << ' '
+            << y << " Tm (" << escaped << ") Tj ET\n";
+  }
   std::string stream = content.str();
+
   std::vector<std::string> objects = {
       "<< /Type /Catalog /Pages 2 0 R >>",
       "<< /Type /Pages /Kids [3 0 R] /Count 1 >>",
       "<< /Type /Page /Parent 2 0 R /MediaBox [0 0 " + mm(drawing.width_mm * kPointsPerMm) +
-          " " + mm(drawing.height_mm * kPointsPerMm) + "] /Contents 4 0 R /Resources << >> >>",
+          " " + mm(drawing.height_mm * kPointsPerMm) + "] /Contents 4 0 R /Resources << /Font << /F1 5 0 R >> >> >>",
       "<< /Length " + std::to_string(stream.size()) + " >>\nstream\n" + stream + "endstream",
+      "<< /Type /Font /Subtype /Type1 /BaseFont /Helvetica /Encoding /WinAnsiEncoding >>",
   };
   std::string pdf = "%PDF-1.4\n";
   std::vector<std::size_t> offsets;

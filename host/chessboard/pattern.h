@@ -20,6 +20,7 @@
 
 #include <array>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -154,6 +155,23 @@ PageSize turn_page_to_fit(double width_mm, double height_mm, PageSize page, cons
 // Throws Error(bad_input) when the board does not fit, with both sizes in the message.
 PagedBoard place_on_page(const ImprovedBoard& board, PageSize page);
 
+// What every printed sheet carries beside its board, at least kSheetMarginMm from the page's
+// edges: a label (goniocal's version, the --board spec that detects it, the squares) and a
+// 100 mm check bar to verify the print's scale, below the board or, where there is no room
+// there, the label along its left side and the bar along its right.
+inline constexpr double kSheetMarginMm = 10.0;
+inline constexpr double kCheckBarMm = 100.0;
+struct SheetText {
+  std::string text;
+  cv::Point2d at_mm;      // the baseline's start, page millimetres
+  double size_mm = 3.0;   // font size
+  bool vertical = false;  // reads bottom to top
+};
+struct CheckBar {
+  cv::Rect2d rect_mm;  // the solid bar, kCheckBarMm long (horizontal or vertical), page millimetres
+  bool vertical = false;
+};
+
 // A page of black polygons: what the SVG and PDF writers draw, for every kind of board.
 struct PageDrawing {
   double width_mm = 0, height_mm = 0;
@@ -161,9 +179,20 @@ struct PageDrawing {
   double mm_per_unit = 1.0;  // one board unit (a square) on paper
   std::vector<Polygon> ink;  // board units
   std::string description;   // for the SVG's comment, e.g. "improved chessboard: 6x5 squares of 40 mm"
+  std::vector<Polygon> page_ink;  // page millimetres: the check bar and its ticks
+  std::vector<SheetText> texts;   // the label
+  std::optional<CheckBar> check_bar;
+  std::string marks_note;  // why there is no label and check bar (no room), else empty
 
   cv::Point2d to_page_mm(cv::Point2d board_units) const { return origin_mm + board_units * mm_per_unit; }
+  // The smallest distance from the board's ink to the page's edges, millimetres.
+  double board_margin_mm() const;
 };
+// Adds the label (`spec`: the --board text, `what`: the squares in words) and the check bar;
+// when neither layout fits with the margins, adds neither and says why in marks_note.
+void add_sheet_marks(PageDrawing& drawing, const std::string& spec, const std::string& what);
+// board.json's "check_bar" and "label".
+void add_sheet_marks_json(nlohmann::ordered_json& j, const PageDrawing& drawing);
 // SVG with viewBox and size in millimetres; one-page PDF 1.4 of the same size (points, y up).
 std::string drawing_svg(const PageDrawing& drawing);
 std::string drawing_pdf(const PageDrawing& drawing);

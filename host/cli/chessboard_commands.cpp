@@ -20,6 +20,7 @@
 #include "cli/style.h"
 #include "io/atomic_file.h"
 #include "io/error.h"
+#include "io/verbosity.h"
 #include "imageio/image_codec.h"
 
 namespace goniocal::cli {
@@ -79,6 +80,13 @@ void add_pattern_command(CLI::App& app, int& exit_code) {
                     board.corner_count());
     }
     summary = buf;
+    if (const double margin = drawing.board_margin_mm(); margin < chessboard::kSheetMarginMm - 1e-9) {
+      // The board itself may come closer to the edge (the published 6x5 board of 40 mm on A3: 8.5 mm).
+      io::info("the board comes %.1f mm from the page's edge (less than %g mm): a printer that cannot print that "
+               "close clips it; a larger --page or smaller squares leave more",
+               margin, chessboard::kSheetMarginMm);
+    }
+    if (!drawing.marks_note.empty()) io::info("%s", drawing.marks_note.c_str());
     std::filesystem::path svg = opts->output;
     std::filesystem::path json = svg.parent_path() / (svg.stem().string() + ".json");
     io::write_file_atomically(svg, chessboard::drawing_svg(drawing));

@@ -254,5 +254,87 @@ TEST_F(Cli, RenderMakesPhotosThatDetectFindsWithTheTrueCorners) {
   EXPECT_EQ(goniocal("chessboard render -o x.png --camera " + (dir / "none.json").string()).code, 2);
 }
 
+// The printed target as a person prints it: a label (goniocal's version, the --board spec, the
+// squares), a 100 mm check bar, margins of 10 mm around both. The SVG rendered by a browser
+// (headless Chromium, 96 px per inch) still shows a board that detect finds where board.json puts
+// its corners, and its check bar measures 100 mm at that resolution.
+TEST_F(Cli, ThePrintedTargetHasALabelAndA100MmCheckBarThatDetectIgnores) {
+  CommandResult r = goniocal("pattern -o " + (dir / "board.svg").string() + " --pdf");
+  ASSERT_EQ(r.code, 0) << r.out;
+  std::ifstream in(dir / "board.json");
+  const auto j = nlohmann::json::parse(in);
+  const std::string first_line = goniocal("--version").out.substr(0, goniocal("--version").out.find('\n'));
+  const std::string version = first_line.substr(first_line.find(' ') + 1);  // "goniocal 0.1.0"
+  const std::string label = j["label"].get<std::string>();
+  for (const std::string& part : {"goniocal " + version, std::string("--board improved:6x5:40"), std::string("squares of 40 mm"),
+                                  std::string("100 mm")}) {
+    EXPECT_NE(label.find(part), std::string::npos) << part << " not in: " << label;
+  }
+  std::ifstream svg_in(dir / "board.svg"), pdf_in(dir / "board.pdf");
+  const std::string svg((std::istreambuf_iterator<char>(svg_in)), {}), pdf((std::istreambuf_iterator<char>(pdf_in)), {});
+  EXPECT_NE(svg.find(">" + label + "</text>"), std::string::npos);
+  EXPECT_NE(pdf.find("(" + label + ") Tj"), std::string::npos);
+  const double width = j["page"]["width_mm"].get<double>(), height = j["page"]["height_mm"].get<double>();
+  const auto& bar = j["check_bar"];
+  ASSERT_EQ(bar["length_mm"].get<double>(), 100.0);
+  const double bx = bar["x_mm"].get<double>(), by = bar["y_mm"].get<double>();
+  const double bw = bar["width_mm"].get<double>(), bh = bar["height_mm"].get<double>();
+  EXPECT_DOUBLE_EQ(std::max(bw, bh), 100.0);
+  EXPECT_GE(std::min({bx, by, width - bx - bw, height - by - bh}), 10.0) << "the check bar's margins";
+  // The published board fills A3 but for 8.5 mm above and below: said, not hidden.
+  EXPECT_DOUBLE_EQ(j["board_margin_mm"].get<double>(), 8.5);
+  CommandResult warned = goniocal("pattern -o " + (dir / "b.svg").string() + " 2>&1");
+  EXPECT_NE(warned.out.find("8.5 mm from the page's edge"), std::string::npos) << warned.out;
+  // A board with room below it: label and bar there, 10 mm from the edges.
+  ASSERT_EQ(goniocal("pattern -o " + (dir / "small.svg").string() + " --cols 6 --rows 5 --square-mm 20 --page A4").code, 0);
+  std::ifstream small_in(dir / "small.json");
+  const auto small = nlohmann::json::parse(small_in);
+  EXPECT_FALSE(small["check_bar"]["vertical"].get<bool>());
+  EXPECT_GE(small["board_margin_mm"].get<double>(), 10.0);
+  EXPECT_DOUBLE_EQ(small["check_bar"]["y_mm"].get<double>() + small["check_bar"]["height_mm"].get<double>(),
+                   small["page"]["height_mm"].get<double>() - 10.0);
+
+  const std::string chromium = "/usr/bin/chromium";
+  ASSERT_TRUE(fs::exists(chromium)) << "chromium renders the SVG here: install it (tools/setup)";
+  constexpr double kDpi = 96.0, k = kDpi / 25.4;  // a browser's CSS pixel: 1/96 inch
+  const int w = static_cast<int>(std::lround(width * k)), h = static_cast<int>(std::lround(height * k));
+  const fs::path png = dir / "board.png";
+  const std::string shot = chromium + " --headless --no-sandbox --disable-gpu --no-first-run --hide-scrollbars --user-data-dir=" +
+                           (dir / "chromium").string() + " --window-size=" + std::to_string(w) + "," + std::to_string(h) +
+                           " --screenshot=" + png.string() + " file://" + (dir / "board.svg").string() + " > /dev/null 2>&1";
+  ASSERT_EQ(std::system(shot.c_str()), 0) << shot;
+  CommandResult d = goniocal("chessboard detect --json " + png.string());
+  ASSERT_EQ(d.code, 0) << d.out;
+  const auto found = nlohmann::json::parse(d.out)[0];
+  ASSERT_EQ(found["status"], "ok") << found["reason"];
+  ASSERT_EQ(found["corners"].size(), j["corners"].size());
+  for (size_t id = 0; id < found["corners"].size(); ++id) {
+    // Pixel i covers [i, i+1) CSS px; detect's pixel centres are at integers. The SVG asks for
+    // crisp edges: the browser puts each on the nearest pixel boundary (up to 0.5 px away).
+    EXPECT_NEAR(found["corners"][id]["x"].get<double>(), j["corners"][id]["x_mm"].get<double>() * k - 0.5, 0.6) << id;
+    EXPECT_NEAR(found["corners"][id]["y"].get<double>(), j["corners"][id]["y_mm"].get<double>() * k - 0.5, 0.6) << id;
+  }
+  // The bar's length: where the grey profile along its middle crosses half way between paper and ink.
+  const cv::Mat grey = load_grey_image(png);
+  const bool vertical = bar["vertical"].get<bool>();
+  const int across = static_cast<int>(std::lround((vertical ? bx + bw / 2 : by + bh / 2) * k - 0.5));
+  std::vector<double> profile;
+  for (int t = 0; t < (vertical ? grey.rows : grey.cols); ++t) {
+    profile.push_back(vertical ? grey.at<uint8_t>(t, across) : grey.at<uint8_t>(across, t));
+  }
+  const double level = 127.5;
+  double first = -1, last = -1;
+  for (size_t t = 1; t < profile.size(); ++t) {
+    const double a = profile[t - 1], b = profile[t];
+    if ((a - level) * (b - level) < 0 || b == level) {
+      const double at = static_cast<double>(t - 1) + (a - level) / (a - b);
+      if (first < 0) first = at;
+      last = at;
+    }
+  }
+  ASSERT_GT(first, 0);
+  EXPECT_NEAR((last - first) / k, 100.0, 0.3) << "the check bar: " << (last - first) << " px at " << kDpi << " dpi";
+}
+
 }  // namespace
 }  // namespace goniocal::chessboard

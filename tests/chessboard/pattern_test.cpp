@@ -62,7 +62,7 @@ TEST(Pattern, SvgIsInMillimetresAndMatchesTheJson) {
   }
   std::regex polygon("<polygon ");
   auto n = std::distance(std::sregex_iterator(svg.begin(), svg.end(), polygon), std::sregex_iterator());
-  EXPECT_EQ(n, 15 + 2 + 4);  // black squares, hourglass triangles, bars
+  EXPECT_EQ(n, 15 + 2 + 4 + 1 + 11);  // black squares, hourglass triangles, bars, the check bar and its ticks
 }
 
 TEST(Pattern, PdfIsOnePageOfTheRightSize) {
