@@ -158,15 +158,3 @@ const char* rig_fault_name(rig_fault fault) {
       "watchdog_reset",  "homing_failed", "not_settled", "trigger_lost"};
   return (unsigned)fault < RIG_FAULT_COUNT ? names[fault] : "unknown";
 }
-
-const char* rig_state_name(rig_state state) {
-  static const char* const names[] = {"idle", "homing", "moving", "settling", "triggering", "fault"};
-  return (unsigned)state <= RIG_STATE_FAULT ? names[state] : "unknown";
-}
-
-const char* rig_result_name(rig_result result) {
-  static const char* const names[] = {"ok",        "busy",         "not_homed",       "faulted",
-                                      "out_of_range", "bad_argument", "condition_active",
-                                      "unsupported"};
-  return (unsigned)result <= RIG_ERR_UNSUPPORTED ? names[result] : "unknown";
-}

@@ -262,8 +262,6 @@ bool rig_core_next_event(rig_core* core, rig_event* event);
 void rig_core_raise_fault(rig_core* core, rig_fault fault, uint8_t axis);
 
 const char* rig_fault_name(rig_fault fault);
-const char* rig_state_name(rig_state state);
-const char* rig_result_name(rig_result result);
 
 #ifdef __cplusplus
 }
