@@ -22,7 +22,7 @@ if(NOT DEFINED GONIOCAL_TEST_NETNS)
 endif()
 set(GONIOCAL_OWN_NETWORK ${PROJECT_SOURCE_DIR}/tests/support/own_network)
 
-set(GONIOCAL_TEST_AREAS protocol firmware qemu emulator solver spot camera chessboard e2e resume flash fault fuzz link cli acquisition io model packaging web report)
+set(GONIOCAL_TEST_AREAS protocol firmware qemu emulator solver spot camera chessboard e2e resume flash fault fuzz link rig cli acquisition io model packaging web report)
 
 function(goniocal_add_gtest name area)
   cmake_parse_arguments(ARG "OWN_NETWORK" "TIMEOUT" "SOURCES;LIBS;LABELS;RESOURCE_LOCK" ${ARGN})
