@@ -1,6 +1,7 @@
 #include "calib/observations.h"
 
 #include <Eigen/Eigenvalues>
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
@@ -48,11 +49,12 @@ double parse_number(std::string_view field, const std::string& source, size_t li
 ObservationSet parse_observations_csv(std::string_view text, const std::string& source) {
   ObservationSet set;
   set.source = source;
-  const char* kColumns[] = {"point", "psi_deg", "phi_deg", "u", "v"};
-  int column_index[5] = {-1, -1, -1, -1, -1};
+  const char* kColumns[] = {"point", "psi_deg", "phi_deg", "u", "v", "mount"};
+  constexpr int kRequired = 5, kColumnCount = 6;  // mount is optional
+  int column_index[kColumnCount] = {-1, -1, -1, -1, -1, -1};
   size_t header_fields = 0;
   bool have_header = false;
-  std::map<std::tuple<std::string, double, double>, size_t> seen;
+  std::map<std::tuple<int, std::string, double, double>, size_t> seen;
   size_t line_number = 0;
   size_t pos = 0;
   // A spreadsheet's "CSV UTF-8" starts with a byte-order mark: it is no part of the header.
@@ -69,12 +71,12 @@ ObservationSet parse_observations_csv(std::string_view text, const std::string& 
     if (!have_header) {
       header_fields = fields.size();
       for (size_t f = 0; f < fields.size(); ++f)
-        for (int c = 0; c < 5; ++c)
+        for (int c = 0; c < kColumnCount; ++c)
           if (fields[f] == kColumns[c]) {
             if (column_index[c] >= 0) bad_row(source, line_number, std::string("column '") + kColumns[c] + "' appears twice");
             column_index[c] = static_cast<int>(f);
           }
-      for (int c = 0; c < 5; ++c)
+      for (int c = 0; c < kRequired; ++c)
         if (column_index[c] < 0)
           bad_row(source, line_number, std::string("header lacks column '") + kColumns[c] +
                                            "' (expected point,psi_deg,phi_deg,u,v)");
@@ -95,11 +97,17 @@ ObservationSet parse_observations_csv(std::string_view text, const std::string& 
     o.phi_deg = parse_number(fields[static_cast<size_t>(column_index[2])], source, line_number, "phi_deg");
     o.u = parse_number(fields[static_cast<size_t>(column_index[3])], source, line_number, "u");
     o.v = parse_number(fields[static_cast<size_t>(column_index[4])], source, line_number, "v");
+    if (column_index[5] >= 0) {
+      const std::string_view field = fields[static_cast<size_t>(column_index[5])];
+      const auto [mount_end, ec] = std::from_chars(field.data(), field.data() + field.size(), o.mount);
+      if (field.empty() || ec != std::errc() || mount_end != field.data() + field.size() || o.mount < 0 || o.mount > 9999)
+        bad_row(source, line_number, "field 'mount' is not an integer in 0..9999: '" + std::string(field) + "'");
+    }
     if (std::abs(o.psi_deg) > kMaxSaneAngleDeg) bad_row(source, line_number, "field 'psi_deg' is outside +-90 degrees");
     if (std::abs(o.phi_deg) > kMaxSaneAngleDeg) bad_row(source, line_number, "field 'phi_deg' is outside +-90 degrees");
-    const auto key = std::make_tuple(o.point, o.psi_deg, o.phi_deg);
+    const auto key = std::make_tuple(o.mount, o.point, o.psi_deg, o.phi_deg);
     if (auto it = seen.find(key); it != seen.end()) {
-      bad_row(source, line_number, "duplicates line " + std::to_string(it->second) + " (same point, psi_deg and phi_deg)");
+      bad_row(source, line_number, "duplicates line " + std::to_string(it->second) + " (same mount, point, psi_deg and phi_deg)");
     }
     seen.emplace(key, line_number);
     set.observations.push_back(std::move(o));
@@ -123,8 +131,17 @@ ObservationSet read_observations(const std::filesystem::path& path) {
   return parse_observations_csv(buffer.str(), file.string());
 }
 
+std::vector<int> mounts_of(const std::vector<Observation>& observations) {
+  std::vector<int> mounts;
+  for (const auto& o : observations)
+    if (std::find(mounts.begin(), mounts.end(), o.mount) == mounts.end()) mounts.push_back(o.mount);
+  std::sort(mounts.begin(), mounts.end());
+  return mounts;
+}
+
 std::string observations_to_csv(const std::vector<Observation>& observations) {
-  std::string out = "point,psi_deg,phi_deg,u,v\n";
+  const bool with_mount = mounts_of(observations) != std::vector<int>{0} && !observations.empty();
+  std::string out = with_mount ? "mount,point,psi_deg,phi_deg,u,v\n" : "point,psi_deg,phi_deg,u,v\n";
   for (const auto& o : observations) {
     // Sized to fit: %.6f of a huge (finite, accepted) u has over 300 digits, and a fixed buffer
     // cut the row off, merging it with the next one (found by fuzz.observations_csv).
@@ -133,6 +150,7 @@ std::string observations_to_csv(const std::vector<Observation>& observations) {
     };
     std::string line(static_cast<size_t>(print(nullptr, 0)), '\0');
     print(line.data(), line.size() + 1);
+    if (with_mount) out += std::to_string(o.mount) + ",";
     out += o.point;
     out += line;
   }

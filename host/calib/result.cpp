@@ -70,6 +70,84 @@ model::Intrinsics intrinsics_from(const json& object, const std::string& where, 
   return out;
 }
 
+using model::kDegToRad;
+using model::kRadToArcsec;
+using model::kRadToDeg;
+
+json axes_json(double psi, double phi) { return {{"psi", number_or_null(psi)}, {"phi", number_or_null(phi)}}; }
+
+json table_json(const TableResult& t) {
+  const model::TableErrors& e = t.errors;
+  const double nan = std::nan("");
+  json j = {{"nonorthogonality_arcsec",
+             number_or_null(t.is_truth || t.nonorthogonality_estimated ? e.nonorthogonality_rad * kRadToArcsec : nan)},
+            {"encoder_scale_ppm", axes_json(t.is_truth || t.encoder_scale_estimated ? e.psi.scale * 1e6 : nan,
+                                            t.is_truth ? e.phi.scale * 1e6 : nan)}};
+  if (t.is_truth) {
+    j["eccentricity_arcsec"] = axes_json(e.psi.ecc1_rad * kRadToArcsec, e.phi.ecc1_rad * kRadToArcsec);
+    j["eccentricity_phase_deg"] = axes_json(e.psi.ecc1_phase_rad * kRadToDeg, e.phi.ecc1_phase_rad * kRadToDeg);
+    j["eccentricity2_arcsec"] = axes_json(e.psi.ecc2_rad * kRadToArcsec, e.phi.ecc2_rad * kRadToArcsec);
+    j["eccentricity2_phase_deg"] = axes_json(e.psi.ecc2_phase_rad * kRadToDeg, e.phi.ecc2_phase_rad * kRadToDeg);
+    j["wobble_arcsec"] = e.wobble_rad * kRadToArcsec;
+    j["wobble_phase_deg"] = e.wobble_phase_rad * kRadToDeg;
+    j["axis_offset_mm"] = e.axis_offset_m * 1000;
+  }
+  return j;
+}
+
+json table_std_json(const TableResult& t) {
+  return {{"nonorthogonality_arcsec", number_or_null(t.nonorthogonality_std_arcsec)},
+          {"encoder_scale_ppm", axes_json(t.encoder_scale_psi_std_ppm, std::nan(""))}};
+}
+
+// Reads `table` / `table_std`; a value present is estimated (or, with the truth's extra keys, true).
+TableResult table_from(const json& j, const std::string& where) {
+  TableResult t;
+  auto value = [&](const json& object, const char* key, const std::string& name) {
+    return object.is_object() && object.contains(key) ? number(object[key], where, name) : std::nan("");
+  };
+  auto axes = [&](const json& object, const char* key, double* psi, double* phi) {
+    const std::string name = std::string("table.") + key;
+    if (!object.contains(key)) return;
+    *psi = value(object[key], "psi", name + ".psi");
+    *phi = value(object[key], "phi", name + ".phi");
+  };
+  auto or_zero = [](double x) { return std::isfinite(x) ? x : 0.0; };
+  if (j.contains("table") && j["table"].is_object()) {
+    const json& table = j["table"];
+    t.is_truth = table.contains("wobble_arcsec");
+    const double delta = value(table, "nonorthogonality_arcsec", "table.nonorthogonality_arcsec");
+    double scale_psi = std::nan(""), scale_phi = std::nan("");
+    axes(table, "encoder_scale_ppm", &scale_psi, &scale_phi);
+    t.nonorthogonality_estimated = std::isfinite(delta) && !t.is_truth;
+    t.encoder_scale_estimated = std::isfinite(scale_psi) && !t.is_truth;
+    t.errors.nonorthogonality_rad = or_zero(delta) / kRadToArcsec;
+    t.errors.psi.scale = or_zero(scale_psi) * 1e-6;
+    t.errors.phi.scale = or_zero(scale_phi) * 1e-6;
+    if (t.is_truth) {
+      double a = 0, b = 0;
+      axes(table, "eccentricity_arcsec", &a, &b);
+      t.errors.psi.ecc1_rad = or_zero(a) / kRadToArcsec, t.errors.phi.ecc1_rad = or_zero(b) / kRadToArcsec;
+      axes(table, "eccentricity_phase_deg", &a, &b);
+      t.errors.psi.ecc1_phase_rad = or_zero(a) * kDegToRad, t.errors.phi.ecc1_phase_rad = or_zero(b) * kDegToRad;
+      axes(table, "eccentricity2_arcsec", &a, &b);
+      t.errors.psi.ecc2_rad = or_zero(a) / kRadToArcsec, t.errors.phi.ecc2_rad = or_zero(b) / kRadToArcsec;
+      axes(table, "eccentricity2_phase_deg", &a, &b);
+      t.errors.psi.ecc2_phase_rad = or_zero(a) * kDegToRad, t.errors.phi.ecc2_phase_rad = or_zero(b) * kDegToRad;
+      t.errors.wobble_rad = or_zero(value(table, "wobble_arcsec", "table.wobble_arcsec")) / kRadToArcsec;
+      t.errors.wobble_phase_rad = or_zero(value(table, "wobble_phase_deg", "table.wobble_phase_deg")) * kDegToRad;
+      t.errors.axis_offset_m = or_zero(value(table, "axis_offset_mm", "table.axis_offset_mm")) / 1000;
+    }
+  }
+  if (j.contains("table_std") && j["table_std"].is_object()) {
+    const json& sd = j["table_std"];
+    t.nonorthogonality_std_arcsec = value(sd, "nonorthogonality_arcsec", "table_std.nonorthogonality_arcsec");
+    double phi = 0;
+    axes(sd, "encoder_scale_ppm", &t.encoder_scale_psi_std_ppm, &phi);
+  }
+  return t;
+}
+
 }  // namespace
 
 PixelBox calibrated_field(const CalibrationResult& r) {
@@ -146,6 +224,7 @@ std::string result_to_json(const CalibrationResult& r) {
                               {"du", o.du},
                               {"dv", o.dv},
                               {"rejected", o.rejected}});
+    if (o.mount != 0) j["residuals"].back()["mount"] = o.mount;
   }
   if (r.cross_validation) {
     json groups = json::array();
@@ -174,6 +253,17 @@ std::string result_to_json(const CalibrationResult& r) {
                                    {"std", intrinsics_json(f.std)}});
   }
   j["source"] = r.source;
+  j["n_mounts"] = r.n_mounts;
+  j["table"] = table_json(r.table);
+  j["table_std"] = table_std_json(r.table);
+  if (!r.mounts.empty()) {
+    j["mounts"] = json::array();
+    for (const auto& m : r.mounts) {
+      json rows = json::array();
+      for (int row = 0; row < 3; ++row) rows.push_back({m.R_rc(row, 0), m.R_rc(row, 1), m.R_rc(row, 2)});
+      j["mounts"].push_back({{"mount", m.mount}, {"R_rc", rows}, {"t_rc_mm", m.t_rc_mm ? vector_json(*m.t_rc_mm) : json(nullptr)}});
+    }
+  }
   return j.dump(2) + "\n";
 }
 
@@ -287,6 +377,7 @@ CalibrationResult result_from_json(std::string_view text, const std::string& whe
         res.du = number(member(o, "du", where), where, "residuals.du");
         res.dv = number(member(o, "dv", where), where, "residuals.dv");
         res.rejected = o.value("rejected", false);
+        res.mount = whole_or(o, "mount", 0, where, "residuals.");
         r.residuals.push_back(res);
       }
     }
@@ -324,6 +415,20 @@ CalibrationResult result_from_json(std::string_view text, const std::string& whe
       }
     }
     if (j.contains("source")) r.source = j["source"].get<std::string>();
+    r.n_mounts = whole_or(j, "n_mounts", 1, where, "");
+    r.table = table_from(j, where);
+    if (j.contains("mounts") && j["mounts"].is_array()) {
+      for (const auto& m : j["mounts"]) {
+        MountResult mount;
+        mount.mount = whole<int>(member(m, "mount", where), where, "mounts.mount");
+        const json& mrows = member(m, "R_rc", where);
+        if (!mrows.is_array() || mrows.size() != 3) bad(where, "key 'mounts.R_rc' is not 3 rows");
+        for (int row = 0; row < 3; ++row)
+          mount.R_rc.row(row) = vector_from(mrows[static_cast<size_t>(row)], where, "mounts.R_rc").transpose();
+        if (m.contains("t_rc_mm") && !m["t_rc_mm"].is_null()) mount.t_rc_mm = vector_from(m["t_rc_mm"], where, "mounts.t_rc_mm");
+        r.mounts.push_back(mount);
+      }
+    }
   } catch (const json::exception& e) {
     bad(where, std::string("unexpected value: ") + e.what());
   }

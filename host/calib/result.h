@@ -20,6 +20,7 @@
 
 #include <Eigen/Core>
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <filesystem>
 #include <optional>
@@ -28,6 +29,7 @@
 #include <vector>
 
 #include "model/camera_model.h"
+#include "model/table_model.h"
 
 namespace goniocal::calib {
 
@@ -53,6 +55,25 @@ struct ObservationResidual {
   double u = 0, v = 0;
   double du = 0, dv = 0;
   bool rejected = false;
+  int mount = 0;
+};
+
+// The table's geometry (issue 15). `errors` is what predictions apply (zero where not estimated);
+// a solve estimates at most the non-orthogonality and the psi encoder's scale relative to phi's.
+struct TableResult {
+  model::TableErrors errors;
+  bool nonorthogonality_estimated = false;
+  bool encoder_scale_estimated = false;
+  double nonorthogonality_std_arcsec = std::nan("");
+  double encoder_scale_psi_std_ppm = std::nan("");
+  bool is_truth = false;  // a ground truth: every error is known and written
+};
+
+// One mount of the camera on the table: its own table-to-camera transform.
+struct MountResult {
+  int mount = 0;
+  Eigen::Matrix3d R_rc = Eigen::Matrix3d::Identity();
+  std::optional<Eigen::Vector3d> t_rc_mm;
 };
 
 // The four-interleaved-subset table (the method's Table 1) and a held-out check.
@@ -140,6 +161,9 @@ struct CalibrationResult {
   std::optional<CrossValidation> cross_validation;
   std::vector<PointFit> per_point_fits;  // paper model per point, for multi-distance sets
   std::string source;
+  TableResult table;
+  int n_mounts = 1;
+  std::vector<MountResult> mounts;  // every mount when there are several; empty for one
 };
 
 // The part of the image the calibration saw: the observations' bounding box, or the whole

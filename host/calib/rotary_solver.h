@@ -1,6 +1,8 @@
 // The rotary-table calibration (issue 4): the published model (one unit direction per point,
 // t_RC = 0) and the full model (points at measured distances share intrinsics, R_RC and t_RC),
-// solved by Ceres Levenberg-Marquardt with autodiff through model/camera_model.h.
+// solved by Ceres Levenberg-Marquardt with autodiff through model/camera_model.h. Issue 15: each
+// mount of the camera has its own R_RC (and t_RC), and the table's non-orthogonality and the psi
+// encoder's scale (relative to phi's) are estimated where the data separate them.
 #pragma once
 
 #include <optional>
@@ -24,6 +26,17 @@ struct DistancePrior {
 // Parses "ID=METRES" or "ID=METRES+-SIGMA"; throws Error(usage) naming the text.
 DistancePrior parse_distance_prior(const std::string& text);
 
+// Which table errors a solve may estimate. `automatic`: those the data separate from the camera
+// (the degeneracy test), the rest held at 0; otherwise exactly the listed ones (refused with
+// Error(solve_failed) when the data cannot separate one).
+struct TableErrorChoice {
+  bool automatic = true;
+  bool nonorthogonality = false;
+  bool encoder_scale = false;
+};
+// Parses --table-errors: "auto", "none" or a comma list of nonorthogonality, encoder-scale.
+TableErrorChoice parse_table_errors(const std::string& text);
+
 struct SolveOptions {
   ModelKind model = ModelKind::paper;
   std::vector<DistancePrior> distances;
@@ -36,6 +49,9 @@ struct SolveOptions {
   // The centroid noise per coordinate when known (e.g. for the Cramer-Rao bound); by default it
   // is estimated as sigma^2 = SSR / (m - n).
   std::optional<double> known_sigma_px;
+  TableErrorChoice table_errors;
+  // A table error is estimated only if its multiple correlation with the other parameters is below this.
+  double table_max_correlation = 0.999;
 };
 
 // Solves; throws Error(solve_failed) when the data cannot determine the model, Error(usage)

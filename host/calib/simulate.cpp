@@ -46,6 +46,10 @@ std::vector<SimulatedPoint> points_at_distances(const std::vector<double>& dista
   return points;
 }
 
+Eigen::Matrix3d rolled_mount(const Eigen::Matrix3d& r_rc, double roll_deg) {
+  return Eigen::AngleAxisd(roll_deg * model::kDegToRad, Eigen::Vector3d::UnitZ()).toRotationMatrix().transpose() * r_rc;
+}
+
 Simulation simulate(const SimulationConfig& c) {
   using model::kArcsecPerDeg;
   using model::kDegToRad;
@@ -53,31 +57,36 @@ Simulation simulate(const SimulationConfig& c) {
   std::mt19937_64 rng(c.seed);
   std::normal_distribution<double> gauss(0.0, 1.0);
   const Eigen::Matrix3d r_rc = model::rotation_xyz_deg(c.rotation_deg);
-  const Eigen::Vector3d t_m = c.t_rc_mm / 1000.0;
   const auto psis = c.psi.values(), phis = c.phi.values();
-  const size_t total = c.points.size() * psis.size() * phis.size();
+  if (c.mount_roll_deg.empty()) throw Error(ErrorKind::usage, "simulate: at least one mount");
+  const size_t total = c.mount_roll_deg.size() * c.points.size() * psis.size() * phis.size();
   size_t done = 0;
-  for (const auto& point : c.points) {
-    const Eigen::Vector3d p_r0 = point.direction.normalized() * point.distance_m;
-    for (double psi : psis) {
-      if (c.progress) c.progress(done, total);  // before the row: a long first row shows too
-      done += phis.size();
-      for (double phi : phis) {
-        const Eigen::Vector3d p_c = model::table_to_camera(r_rc, psi * kDegToRad, phi * kDegToRad, p_r0, t_m);
-        double uv[2];
-        if (!model::project(c.intrinsics.data(), p_c.data(), uv)) continue;
-        Observation o;
-        o.point = point.id;
-        o.psi_deg = psi + c.encoder_noise_arcsec / kArcsecPerDeg * gauss(rng);
-        o.phi_deg = phi + c.encoder_noise_arcsec / kArcsecPerDeg * gauss(rng);
-        o.u = uv[0] + c.noise_px * gauss(rng);
-        o.v = uv[1] + c.noise_px * gauss(rng);
-        if (o.u < 0 || o.v < 0 || o.u > c.camera.width - 1.0 || o.v > c.camera.height - 1.0) {
-          ++sim.n_outside_image;
-          continue;
+  for (size_t mount = 0; mount < c.mount_roll_deg.size(); ++mount) {
+    const Eigen::Matrix3d r_mount = rolled_mount(r_rc, c.mount_roll_deg[mount]);
+    const Eigen::Vector3d t_m = rolled_mount(Eigen::Matrix3d::Identity(), c.mount_roll_deg[mount]) * c.t_rc_mm / 1000.0;
+    for (const auto& point : c.points) {
+      const Eigen::Vector3d p_r0 = point.direction.normalized() * point.distance_m;
+      for (double psi : psis) {
+        if (c.progress) c.progress(done, total);  // before the row: a long first row shows too
+        done += phis.size();
+        for (double phi : phis) {
+          const Eigen::Vector3d p_c = r_mount * model::table_point(c.table, psi * kDegToRad, phi * kDegToRad, p_r0) + t_m;
+          double uv[2];
+          if (!model::project(c.intrinsics.data(), p_c.data(), uv)) continue;
+          Observation o;
+          o.mount = static_cast<int>(mount);
+          o.point = point.id;
+          o.psi_deg = psi + c.encoder_noise_arcsec / kArcsecPerDeg * gauss(rng);
+          o.phi_deg = phi + c.encoder_noise_arcsec / kArcsecPerDeg * gauss(rng);
+          o.u = uv[0] + c.noise_px * gauss(rng);
+          o.v = uv[1] + c.noise_px * gauss(rng);
+          if (o.u < 0 || o.v < 0 || o.u > c.camera.width - 1.0 || o.v > c.camera.height - 1.0) {
+            ++sim.n_outside_image;
+            continue;
+          }
+          o.line = sim.observations.size() + 2;
+          sim.observations.push_back(o);
         }
-        o.line = sim.observations.size() + 2;
-        sim.observations.push_back(o);
       }
     }
   }
@@ -95,8 +104,15 @@ Simulation simulate(const SimulationConfig& c) {
   t.camera = c.camera;
   t.intrinsics = c.intrinsics;
   t.std.fill(std::nan(""));
-  t.R_rc = r_rc;
-  t.t_rc_mm = c.t_rc_mm;
+  t.R_rc = rolled_mount(r_rc, c.mount_roll_deg[0]);
+  t.t_rc_mm = rolled_mount(Eigen::Matrix3d::Identity(), c.mount_roll_deg[0]) * c.t_rc_mm;
+  t.table.errors = c.table;
+  t.table.is_truth = true;
+  t.n_mounts = static_cast<int>(c.mount_roll_deg.size());
+  if (c.mount_roll_deg.size() > 1)
+    for (size_t mount = 0; mount < c.mount_roll_deg.size(); ++mount)
+      t.mounts.push_back({static_cast<int>(mount), rolled_mount(r_rc, c.mount_roll_deg[mount]),
+                          Eigen::Vector3d(rolled_mount(Eigen::Matrix3d::Identity(), c.mount_roll_deg[mount]) * c.t_rc_mm)});
   for (const auto& point : c.points) t.points.push_back({point.id, point.direction.normalized(), point.distance_m, std::nullopt});
   t.rms_u_px = t.rms_v_px = c.noise_px;
   t.n_observations = sim.observations.size();

@@ -43,7 +43,15 @@ struct SimulationConfig {
   uint64_t seed = 1;
   // Called after each outer-axis row with the grid positions done and their total.
   std::function<void(size_t done, size_t total)> progress;
+  // Issue 15: the table's geometry errors (the grid holds the encoder readings) and the camera's
+  // mounts, each rolled about the optical axis (clockwise seen from behind):
+  // R_RC(mount) = Rz(roll)^T R_RC, t_RC(mount) = Rz(roll)^T t_RC; mount k gets id k.
+  model::TableErrors table;
+  std::vector<double> mount_roll_deg{0.0};
 };
+
+// R_RC of a camera rolled by `roll_deg` about its optical axis from `r_rc`.
+Eigen::Matrix3d rolled_mount(const Eigen::Matrix3d& r_rc, double roll_deg);
 
 struct Simulation {
   std::vector<Observation> observations;

@@ -110,7 +110,7 @@ Eigen::MatrixXd BlockCovariance::block(const double* a, int rows, const double* 
   return c * scale_;
 }
 
-Eigen::MatrixXd tangent_correlations(ceres::Problem& problem, const std::vector<double*>& blocks_first) {
+Eigen::MatrixXd dense_jacobian(ceres::Problem& problem, const std::vector<double*>& blocks_first) {
   ceres::Problem::EvaluateOptions evaluate;
   problem.GetParameterBlocks(&evaluate.parameter_blocks);
   std::stable_partition(evaluate.parameter_blocks.begin(), evaluate.parameter_blocks.end(), [&](double* block) {
@@ -128,6 +128,31 @@ Eigen::MatrixXd tangent_correlations(ceres::Problem& problem, const std::vector<
   for (int row = 0; row < crs.num_rows; ++row)
     for (int k = crs.rows[static_cast<size_t>(row)]; k < crs.rows[static_cast<size_t>(row) + 1]; ++k)
       j(row, crs.cols[static_cast<size_t>(k)]) = crs.values[static_cast<size_t>(k)];
+  return j;
+}
+
+Eigen::VectorXd multiple_correlations(ceres::Problem& problem, double* block) {
+  const int size = problem.ParameterBlockTangentSize(block);
+  const Eigen::MatrixXd j = dense_jacobian(problem, {block});
+  Eigen::VectorXd out = Eigen::VectorXd::Constant(size, std::nan(""));
+  for (Eigen::Index c = 0; c < size; ++c) {
+    if (!(j.col(c).norm() > 0)) continue;
+    std::vector<Eigen::Index> others;
+    for (Eigen::Index col = 0; col < j.cols(); ++col)
+      if (col != c && j.col(col).norm() > 0) others.push_back(col);
+    Eigen::MatrixXd basis(j.rows(), static_cast<Eigen::Index>(others.size()));
+    for (size_t k = 0; k < others.size(); ++k) basis.col(static_cast<Eigen::Index>(k)) = j.col(others[k]).normalized();
+    const Eigen::VectorXd column = j.col(c).normalized();
+    Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(basis);
+    qr.setThreshold(1e-12);
+    const Eigen::VectorXd unexplained = column - basis * qr.solve(column);
+    out(c) = std::sqrt(std::max(0.0, 1.0 - unexplained.squaredNorm()));
+  }
+  return out;
+}
+
+Eigen::MatrixXd tangent_correlations(ceres::Problem& problem, const std::vector<double*>& blocks_first) {
+  const Eigen::MatrixXd j = dense_jacobian(problem, blocks_first);
   std::vector<Eigen::Index> kept;
   for (Eigen::Index col = 0; col < j.cols(); ++col)
     if (j.col(col).norm() > 0) kept.push_back(col);

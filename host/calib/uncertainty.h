@@ -60,4 +60,15 @@ class BlockCovariance {
 // from ax?), where ceres::Covariance would refuse with a log line.
 Eigen::MatrixXd tangent_correlations(ceres::Problem& problem, const std::vector<double*>& blocks_first);
 
+// For each tangent column of `block` (a free block of a Ceres problem), its multiple correlation
+// with every other free column of the problem's Jacobian: sqrt(1 - |part not explained by the
+// others|^2) of the unit-normed column, 1 when it is a linear combination of them, NaN when nothing
+// depends on it. The degeneracy test of the table errors (issue 15): robust to degeneracies among
+// the other columns (rank-revealing QR), unlike a pairwise correlation.
+Eigen::VectorXd multiple_correlations(ceres::Problem& problem, double* block);
+
+// The problem's Jacobian (tangent space, dense), with the columns of `blocks_first` first in that
+// order, then the other blocks'.
+Eigen::MatrixXd dense_jacobian(ceres::Problem& problem, const std::vector<double*>& blocks_first);
+
 }  // namespace goniocal::calib

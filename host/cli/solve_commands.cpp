@@ -74,6 +74,13 @@ void print_summary(const calib::CalibrationResult& r) {
       std::printf("  %-3s %16.9g  (held)\n", std::string(model::kIntrinsicNames[k]).c_str(), r.intrinsics[k]);
   }
   if (r.t_rc_mm) std::printf("  t_RC [mm] %.3f %.3f %.3f\n", r.t_rc_mm->x(), r.t_rc_mm->y(), r.t_rc_mm->z());
+  if (r.n_mounts > 1) std::printf("  mounts %d\n", r.n_mounts);
+  if (r.table.nonorthogonality_estimated)
+    std::printf("  table non-orthogonality %.3f +- %.3g arcsec\n", r.table.errors.nonorthogonality_rad * model::kRadToArcsec,
+                r.table.nonorthogonality_std_arcsec);
+  if (r.table.encoder_scale_estimated)
+    std::printf("  psi encoder scale (relative to phi) %.3f +- %.3g ppm\n", r.table.errors.psi.scale * 1e6,
+                r.table.encoder_scale_psi_std_ppm);
   for (const auto& w : r.warnings) std::printf("warning: %s\n", w.c_str());
 }
 
@@ -84,7 +91,7 @@ constexpr const char* kWhatToCheckRotary =
 void add_solve(CLI::App& app, int& exit_code) {
   auto* cmd = app.add_subcommand("solve", "Calibrate from rotary-table observations (CSV or run directory)");
   struct Args {
-    std::string input, output, size, model = "paper", export_opencv, export_mrcal;
+    std::string input, output, size, model = "paper", export_opencv, export_mrcal, table_errors = "auto";
     double pitch = 0, focal = 0;
     std::vector<std::string> distances;
     bool robust = false, cross_validate = false, json = false, hold_b1 = false, keep_failed = false;
@@ -104,6 +111,10 @@ void add_solve(CLI::App& app, int& exit_code) {
                                 "directory whose plan has two or more distances, else paper")
                     ->check(CLI::IsMember({"paper", "full"}));
   cmd->add_flag("--robust", args->robust, "reject outliers (Cauchy pass, then iterative k-sigma)");
+  cmd->add_option("--table-errors", args->table_errors,
+                  "table errors to estimate: auto (what the data separate), none, or a list of nonorthogonality, "
+                  "encoder-scale (refused when the mounts cannot separate them)")
+      ->capture_default_str();
   cmd->add_flag("--hold-b1", args->hold_b1, "hold b1 at 0 without testing whether the data separate it from ax");
   cmd->add_flag("--cross-validate", args->cross_validate, "add the four-interleaved-subset table and held-out check");
   cmd->add_flag("--keep-failed", args->keep_failed,
@@ -142,6 +153,7 @@ void add_solve(CLI::App& app, int& exit_code) {
     }
     options.robust = args->robust;
     options.allow_b1 = !args->hold_b1;
+    options.table_errors = calib::parse_table_errors(args->table_errors);
     const calib::ObservationSet set = calib::read_observations(args->input);
     calib::CalibrationResult result = calib::solve_rotary(set, camera, options);
     if (args->cross_validate) result.cross_validation = calib::cross_validate(set, camera, options);
@@ -163,7 +175,10 @@ void add_simulate(CLI::App& app, int& exit_code) {
   struct Args {
     std::string output, truth, size = "2048x2048", intrinsics, grid, psi_grid, phi_grid, t_rc = "0,0,0",
                                    rotation = "0.2,-0.3,0.1";
-    double pitch = 5.5, focal = 25, noise = 0.06, encoder_noise = 0;
+    double pitch = 5.5, focal = 25, noise = 0.06, encoder_noise = 0, nonorthogonality = 0, wobble = 0, wobble_phase = 0,
+           axis_offset = 0;
+    std::string mounts = "0", encoder_scale = "0,0", eccentricity = "0,0", eccentricity_phase = "0,0",
+                eccentricity2 = "0,0", eccentricity2_phase = "0,0";
     std::vector<std::string> distances;
     int outliers = 0;
     uint64_t seed = 1;
@@ -190,12 +205,24 @@ void add_simulate(CLI::App& app, int& exit_code) {
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
   cmd->add_option("--seed", args->seed, "random seed")->capture_default_str();
+  cmd->add_option("--mounts", args->mounts, "the camera's mounts: their rolls about the optical axis in degrees, e.g. 0,90")
+      ->capture_default_str();
+  cmd->add_option("--nonorthogonality-arcsec", args->nonorthogonality, "table: psi axis tilted toward +y")->capture_default_str();
+  cmd->add_option("--encoder-scale-ppm", args->encoder_scale, "table: encoder scale errors psi,phi")->capture_default_str();
+  cmd->add_option("--eccentricity-arcsec", args->eccentricity, "table: 1x encoder errors psi,phi")->capture_default_str();
+  cmd->add_option("--eccentricity-phase-deg", args->eccentricity_phase, "their phases psi,phi")->capture_default_str();
+  cmd->add_option("--eccentricity2-arcsec", args->eccentricity2, "table: 2x encoder errors psi,phi")->capture_default_str();
+  cmd->add_option("--eccentricity2-phase-deg", args->eccentricity2_phase, "their phases psi,phi")->capture_default_str();
+  cmd->add_option("--wobble-arcsec", args->wobble, "table: inner-axis tilt turning with phi")->capture_default_str();
+  cmd->add_option("--wobble-phase-deg", args->wobble_phase, "its phase")->capture_default_str();
+  cmd->add_option("--axis-offset-mm", args->axis_offset, "table: the axes miss each other by this")->capture_default_str();
   cmd->add_option("--max-observations", args->max_observations, "refuse a simulation larger than this")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
   examples(cmd, {"goniocal simulate -o obs.csv --truth truth.json",
                  "goniocal simulate -o obs.csv --grid -20:20:0.5 --noise-px 0.1 --distance near=2.5 --distance far=5",
-                 "goniocal simulate -o - --grid -3:3:3 | head"});
+                 "goniocal simulate -o - --grid -3:3:3 | head",
+                 "goniocal simulate -o both.csv --grid -12:12:2 --mounts 0,90 --nonorthogonality-arcsec 10"});
   cmd->callback([args, &exit_code] {
     calib::SimulationConfig config;
     config.camera = parse_camera(args->size, args->pitch, args->focal);
@@ -233,9 +260,31 @@ void add_simulate(CLI::App& app, int& exit_code) {
     config.encoder_noise_arcsec = args->encoder_noise;
     config.outliers = args->outliers;
     config.seed = args->seed;
+    config.mount_roll_deg.clear();
+    {
+      std::istringstream rolls(args->mounts);
+      std::string roll;
+      while (std::getline(rolls, roll, ',')) config.mount_roll_deg.push_back(parse_numbers(roll, ',', 1, "--mounts")[0]);
+      if (config.mount_roll_deg.empty()) throw Error(ErrorKind::usage, "--mounts: at least one roll in degrees");
+    }
+    constexpr double kArcsec = 1.0 / model::kRadToArcsec, kDeg = model::kDegToRad;
+    model::TableErrors& table = config.table;
+    table.nonorthogonality_rad = args->nonorthogonality * kArcsec;
+    auto pair = [](const std::string& text, const char* option) { return parse_numbers(text, ',', 2, option); };
+    const auto scale = pair(args->encoder_scale, "--encoder-scale-ppm"), ecc = pair(args->eccentricity, "--eccentricity-arcsec"),
+               ecc_phase = pair(args->eccentricity_phase, "--eccentricity-phase-deg"),
+               ecc2 = pair(args->eccentricity2, "--eccentricity2-arcsec"),
+               ecc2_phase = pair(args->eccentricity2_phase, "--eccentricity2-phase-deg");
+    model::EncoderErrors* axes[2] = {&table.psi, &table.phi};
+    for (size_t k = 0; k < 2; ++k) {
+      *axes[k] = {scale[k] * 1e-6, ecc[k] * kArcsec, ecc_phase[k] * kDeg, ecc2[k] * kArcsec, ecc2_phase[k] * kDeg};
+    }
+    table.wobble_rad = args->wobble * kArcsec;
+    table.wobble_phase_rad = args->wobble_phase * kDeg;
+    table.axis_offset_m = args->axis_offset / 1000.0;
     // How big before making it: a fine grid is billions of rows, hours and gigabytes.
     const double positions = static_cast<double>(config.psi.count()) * static_cast<double>(config.phi.count()) *
-                             static_cast<double>(config.points.size());
+                             static_cast<double>(config.points.size()) * static_cast<double>(config.mount_roll_deg.size());
     if (positions > static_cast<double>(args->max_observations)) {
       char text[200];
       std::snprintf(text, sizeof text, "the grid makes %.3g observations, more than --max-observations %zu",

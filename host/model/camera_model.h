@@ -17,7 +17,7 @@
 //   Intrinsics (std::array<double, 11>) and nominal_intrinsics(W, H, pitch_um, focal_mm)
 //   distort<T>(intr, xn, yn, &xd, &yd)            normalized -> distorted normalized
 //   project<T>(intr, p_camera, uv) -> bool         camera frame -> pixel (false behind camera)
-//   table_rotation<T>(psi_rad, phi_rad) -> Matrix3  R_i
+//   table_rotation<T>(psi_rad, phi_rad) -> Matrix3  R_i (inner_axis_rotation(phi) outer_axis_rotation(psi))
 //   table_to_camera<T>(R_RC, psi, phi, p_R0[, t_RC])  p_C = R_RC R_i p_R0 + t_RC (R_RC: matrix or quaternion)
 //   rotation_xyz_deg(angles)                       Rz(z) Ry(y) Rx(x) from degrees (simulated poses)
 //   unproject(intr, u, v, &ray) -> bool            pixel -> unit ray (iterative inverse)
@@ -85,16 +85,30 @@ bool project(const T* intr, const T* p_camera, T* uv) {
   return true;
 }
 
+// Ry(phi), the inner axis' rotation, and Rx(psi), the outer axis'.
+template <typename T>
+Eigen::Matrix<T, 3, 3> inner_axis_rotation(const T& phi) {
+  using std::cos;
+  using std::sin;
+  Eigen::Matrix<T, 3, 3> ry;
+  const T c = cos(phi), s = sin(phi);
+  ry << c, T(0), -s, T(0), T(1), T(0), s, T(0), c;
+  return ry;
+}
+template <typename T>
+Eigen::Matrix<T, 3, 3> outer_axis_rotation(const T& psi) {
+  using std::cos;
+  using std::sin;
+  Eigen::Matrix<T, 3, 3> rx;
+  const T c = cos(psi), s = sin(psi);
+  rx << T(1), T(0), T(0), T(0), c, s, T(0), -s, c;
+  return rx;
+}
+
 // R_i = Ry(phi) Rx(psi): rotates table-frame coordinates at zero into the frame at (psi, phi).
 template <typename T>
 Eigen::Matrix<T, 3, 3> table_rotation(const T& psi, const T& phi) {
-  using std::cos;
-  using std::sin;
-  Eigen::Matrix<T, 3, 3> ry, rx;
-  const T cf = cos(phi), sf = sin(phi), cp = cos(psi), sp = sin(psi);
-  ry << cf, T(0), -sf, T(0), T(1), T(0), sf, T(0), cf;
-  rx << T(1), T(0), T(0), T(0), cp, sp, T(0), -sp, cp;
-  return ry * rx;
+  return inner_axis_rotation(phi) * outer_axis_rotation(psi);
 }
 
 // p_C = R_RC R_i p_R0: a point given in the table frame at zero, seen by the camera with the table

@@ -1,5 +1,5 @@
 goniocal_add_gtest(solver_tests solver
-  SOURCES conventions_test.cpp observations_test.cpp solve_test.cpp uncertainty_test.cpp
+  SOURCES conventions_test.cpp observations_test.cpp solve_test.cpp table_errors_test.cpp uncertainty_test.cpp
   LIBS goniocal_calib Ceres::ceres
   TIMEOUT 300)  # the Monte-Carlo test takes ~90 s under ASan on a busy machine (~1 s in RelWithDebInfo)
 goniocal_add_script_test(cli solver

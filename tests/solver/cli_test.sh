@@ -142,6 +142,28 @@ r = json.load(open('$T/swapped.json'))
 assert r['status'] == 'failed' and any('residual RMS' in f for f in r['failure']), r['failure']
 "
 
+# Two mounts of the camera (0 and 90 degrees) on a table 10 arcsec off perpendicular: the mount
+# column, the non-orthogonality estimated; from one mount it is refused when asked for (exit 8).
+"$G" simulate -o "$T/mounts.csv" --truth "$T/mounts_truth.json" --grid -12:12:3 --mounts 0,90 \
+  --nonorthogonality-arcsec 10 --seed 5 >/dev/null
+head -1 "$T/mounts.csv" | grep -q '^mount,point,psi_deg,phi_deg,u,v$'
+"$G" solve "$T/mounts.csv" $CAM -o "$T/mounts.json" >/dev/null
+$PY -c "
+import json
+r = json.load(open('$T/mounts.json'))
+t = json.load(open('$T/mounts_truth.json'))
+assert r['n_mounts'] == 2 and [m['mount'] for m in r['mounts']] == [0, 1], r['n_mounts']
+assert t['table']['nonorthogonality_arcsec'] == 10, t['table']
+d, s = r['table']['nonorthogonality_arcsec'], r['table_std']['nonorthogonality_arcsec']
+assert abs(d - 10) < 4 * s, (d, s)
+"
+"$G" simulate -o "$T/one_mount.csv" --grid -12:12:3 --nonorthogonality-arcsec 10 --seed 5 >/dev/null
+expect_exit 8 "$G" solve "$T/one_mount.csv" $CAM --table-errors nonorthogonality -o "$T/bad.json"
+grep -q "cannot separate the table's non-orthogonality from the camera's b2" "$T/out.txt"
+test ! -e "$T/bad.json"
+expect_exit 2 "$G" solve "$T/one_mount.csv" $CAM --table-errors wobble -o "$T/bad.json"
+grep -q "'wobble' is not one of nonorthogonality, encoder-scale" "$T/out.txt"
+
 # Calibrations of different image sizes are not compared pixel for pixel unless told to rescale.
 "$G" simulate -o "$T/small.csv" --truth "$T/small.json" --image-size 640x480 --focal-mm 8 --grid -6:6:2 >/dev/null
 expect_exit 3 "$G" compare "$T/small.json" "$T/truth.json"

@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "model/camera_model.h"
+#include "model/table_model.h"
 
 namespace goniocal::model {
 namespace {
@@ -82,6 +83,51 @@ TEST(Conventions, DistortionTermsActAsTheIssueWritesThem) {
     EXPECT_NEAR(uv[0], 1000 * (xn + 1e-2 * dx), 1e-10) << kIntrinsicNames[static_cast<size_t>(term)];
     EXPECT_NEAR(uv[1], 1000 * (yn + 1e-2 * dy), 1e-10) << kIntrinsicNames[static_cast<size_t>(term)];
   }
+}
+
+TEST(Conventions, NonorthogonalityIsNBetweenRyAndRxAndTiltsThePsiAxisTowardY) {
+  const double psi = 7 * kDeg, phi = -11 * kDeg, delta = 0.01;
+  Eigen::Matrix3d n;
+  n << std::cos(delta), -std::sin(delta), 0, std::sin(delta), std::cos(delta), 0, 0, 0, 1;
+  EXPECT_LT((nonorthogonality(delta) - n).norm(), 1e-15);
+  EXPECT_LT((table_rotation(psi, phi, delta) - table_rotation(0.0, phi) * n * table_rotation(psi, 0.0)).norm(), 1e-15);
+  EXPECT_LT((table_rotation(psi, phi, 0.0) - table_rotation(psi, phi)).norm(), 1e-15);
+  // At phi = 0, turning psi rotates about N(delta) x = (cos d, sin d, 0): delta > 0 tilts the
+  // outer axis from +x toward +y. R_i = (N Rx N^T) N, and the axis of N Rx N^T is N x.
+  const Eigen::Matrix3d about = table_rotation(psi, 0.0, delta) * n.transpose();
+  const Eigen::AngleAxisd axis_angle(about);
+  // Rx(a) of the conventions turns by a about -x in the right-handed sense, so N Rx(psi) N^T turns
+  // by psi about -N x.
+  EXPECT_NEAR(axis_angle.angle(), psi, 1e-12);
+  const Eigen::Vector3d axis = -axis_angle.axis();
+  EXPECT_NEAR(axis.x(), std::cos(delta), 1e-12);
+  EXPECT_NEAR(axis.y(), std::sin(delta), 1e-12);
+  EXPECT_NEAR(axis.z(), 0, 1e-12);
+}
+
+TEST(Conventions, EncoderErrorsMapTheReadingToTheTrueAngleAndBack) {
+  EncoderErrors e;
+  e.scale = 1e-5;
+  e.ecc1_rad = 2 / 206264.8, e.ecc1_phase_rad = 0.3;
+  e.ecc2_rad = 1 / 206264.8, e.ecc2_phase_rad = -1.1;
+  const double r = 10 * kDeg;
+  EXPECT_NEAR(true_angle(e, r), r * (1 + 1e-5) + e.ecc1_rad * std::sin(r + 0.3) + e.ecc2_rad * std::sin(2 * r - 1.1), 1e-16);
+  EXPECT_NEAR(encoder_reading(e, true_angle(e, r)), r, 1e-15);
+}
+
+TEST(Conventions, TablePointAppliesWobbleAndTheAxisOffset) {
+  const Eigen::Vector3d p(0.01, -0.02, 3.0);
+  TableErrors t;
+  EXPECT_LT((table_point(t, 0.1, -0.2, p) - table_rotation(0.1, -0.2) * p).norm(), 1e-15);
+  // The psi axis through (0, 0, o): a point on that axis does not move with psi.
+  t.axis_offset_m = 0.002;
+  const Eigen::Vector3d on_axis(0.5, 0, 0.002);
+  EXPECT_LT((table_point(t, 0.3, 0.0, on_axis) - on_axis).norm(), 1e-15);
+  EXPECT_GT((table_point(t, 0.3, 0.0, p) - table_rotation(0.3, 0.0) * p).norm(), 1e-4);
+  // Wobble: at phi = -phase the inner axis tilts about +x by w (right-handed), i.e. psi - w.
+  TableErrors w;
+  w.wobble_rad = 1e-4, w.wobble_phase_rad = 0.4;
+  EXPECT_LT((table_point(w, 0.1, -0.4, p) - table_rotation(0.0, -0.4) * table_rotation(0.1 - 1e-4, 0.0) * p).norm(), 1e-12);
 }
 
 }  // namespace

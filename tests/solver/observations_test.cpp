@@ -80,5 +80,23 @@ TEST(Observations, CsvRoundTrips) {
   }
 }
 
+TEST(Observations, TheOptionalMountColumnDefaultsToZeroAndRoundTrips) {
+  EXPECT_EQ(parse_observations_csv(grid_csv(2), "obs.csv").observations[0].mount, 0);
+  const auto set = parse_observations_csv("mount,point,psi_deg,phi_deg,u,v\n0,L1,1,2,3,4\n1,L1,1,2,5,6\n", "obs.csv");
+  ASSERT_EQ(set.observations.size(), 2u);  // the same point and angles on another mount is no duplicate
+  EXPECT_EQ(set.observations[1].mount, 1);
+  EXPECT_EQ(mounts_of(set.observations), (std::vector<int>{0, 1}));
+  const std::string text = observations_to_csv(set.observations);
+  EXPECT_EQ(text.rfind("mount,point,", 0), 0u) << text;
+  const auto again = parse_observations_csv(text, "again.csv");
+  EXPECT_EQ(again.observations[1].mount, 1);
+  // One mount 0 writes the published columns.
+  EXPECT_EQ(observations_to_csv(parse_observations_csv(grid_csv(2), "obs.csv").observations).rfind("point,", 0), 0u);
+  expect_refused("mount,point,psi_deg,phi_deg,u,v\n0,L1,1,2,3,4\n0,L1,1,2,5,6\n", ErrorKind::bad_input, "obs.csv:3: duplicates line 2");
+  expect_refused("mount,point,psi_deg,phi_deg,u,v\n1.5,L1,1,2,3,4\n", ErrorKind::bad_input, "obs.csv:2: field 'mount' is not an integer");
+  expect_refused("mount,point,psi_deg,phi_deg,u,v\n-1,L1,1,2,3,4\n", ErrorKind::bad_input, "field 'mount'");
+  expect_refused("mount,point,psi_deg,phi_deg,u,v\n,L1,1,2,3,4\n", ErrorKind::bad_input, "field 'mount'");
+}
+
 }  // namespace
 }  // namespace goniocal::calib

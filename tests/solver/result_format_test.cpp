@@ -120,6 +120,15 @@ TEST_F(ResultFormat, TheDocumentNamesEveryKeyTheWriterEmitsAndNoOther) {
   board.std_covariance = board.std_jackknife = board.std;
   board.std_method = "the larger of the two per parameter";
   collect_keys(written(board, "board.json"), "", &emitted);
+  // ...two mounts of the camera on a table with errors (mounts, the table, a residual's mount)
+  // and the simulation's ground truth, which states every table error.
+  SimulationConfig two_mounts;
+  two_mounts.psi = two_mounts.phi = AngleGrid{-12, 12, 3};
+  two_mounts.mount_roll_deg = {0, 90};
+  two_mounts.table.nonorthogonality_rad = 10.0 / model::kRadToArcsec;
+  two_mounts.table.psi.scale = 20e-6;
+  collect_keys(written(solved(two_mounts, SolveOptions{}), "mounts.json"), "", &emitted);
+  collect_keys(json::parse(result_to_json(simulate(two_mounts).truth)), "", &emitted);
 
   const std::set<std::string> documented = documented_keys();
   for (const auto& key : emitted) EXPECT_TRUE(documented.count(key)) << "docs/result-format.md does not name '" << key << "'";
