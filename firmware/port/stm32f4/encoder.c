@@ -63,14 +63,14 @@ static void service(uint8_t axis) {
   tim_regs *timer = encoders[axis].timer;
   const uint32_t status = timer->SR;
   if (status & TIM_SR_CCIF(3)) {
-    const int32_t at_index = (int32_t)timer->CCR[2]; /* reading CCR3 clears CC3IF */
+    const int32_t at_index = (int32_t)timer->CCR3; /* reading CCR3 clears CC3IF */
     if (index_handler) index_handler(axis, at_index);
   }
   /* Both CH4 captured the same trigger edge; psi's interrupt reports the pair, and clears
    * phi's flag by reading its capture, whichever interrupt comes first. */
   if (status & TIM_SR_CCIF(4)) {
-    const int32_t psi = (int32_t)TIM2->CCR[3];
-    const int32_t phi = (int32_t)TIM5->CCR[3];
+    const int32_t psi = (int32_t)TIM2->CCR4;
+    const int32_t phi = (int32_t)TIM5->CCR4;
     if (latch_handler) latch_handler(psi, phi);
   }
   timer->SR = ~(TIM_SR_CCOF(3) | TIM_SR_CCOF(4)); /* a missed capture is simply the next one */

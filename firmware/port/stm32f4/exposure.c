@@ -37,7 +37,7 @@ bool exposure_active(void) { return gpio_read(BOARD_EXPOSURE_IN); }
 void tim1_brk_tim9_irq_handler(void);
 void tim1_brk_tim9_irq_handler(void) {
   if (!(TIM9->SR & TIM_SR_CCIF(1))) return;
-  const uint16_t captured = (uint16_t)TIM9->CCR[0];
+  const uint16_t captured = (uint16_t)TIM9->CCR1;
   const uint16_t elapsed = (uint16_t)((uint16_t)TIM9->CNT - captured);
   const uint32_t tick = clock_now() - elapsed;
   TIM9->SR = ~TIM_SR_CCOF(1);

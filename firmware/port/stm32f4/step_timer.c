@@ -29,7 +29,7 @@ static void init_pulse_timer(tim_regs *timer) {
   const uint32_t pulse_counts = (uint32_t)((uint64_t)timer_hz * STEP_PULSE_NS / 1000000000u);
   timer->CR1 = TIM_CR1_OPM;
   timer->PSC = 0;
-  timer->CCR[0] = 1;
+  timer->CCR1 = 1;
   timer->ARR = pulse_counts > 1u ? pulse_counts : 1u;
   timer->CCMR1 = TIM_CCMR_CCS_OUTPUT | TIM_CCMR_OCM_PWM2;
   timer->CCER = TIM_CCER_CCE(1);

@@ -150,7 +150,7 @@ typedef struct {
 /* ---- Timers (TIM1..TIM14 share this layout; fields a timer lacks read as zero) ----------- */
 typedef struct {
   REG CR1, CR2, SMCR, DIER, SR, EGR, CCMR1, CCMR2, CCER, CNT, PSC, ARR, RCR;
-  REG CCR[4];
+  REG CCR1, CCR2, CCR3, CCR4; /* named as the reference manual, like TIM_SR_CCIF(ch): from 1 */
   REG BDTR, DCR, DMAR, OR;
 } tim_regs;
 

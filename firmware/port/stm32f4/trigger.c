@@ -18,7 +18,7 @@ void trigger_init(uint32_t tick_hz) {
    * start and the pulse lasts ARR - CCR1 + 1 counts. */
   TIM1->CCMR1 = TIM_CCMR_CCS_OUTPUT | TIM_CCMR_OCM_PWM2;
   TIM1->CCER = TIM_CCER_CCE(1);
-  TIM1->CCR[0] = 1;
+  TIM1->CCR1 = 1;
   TIM1->ARR = 2;
   TIM1->BDTR = TIM_BDTR_MOE; /* advanced timers drive no output without MOE */
   TIM1->EGR = TIM_EGR_UG;
@@ -34,7 +34,7 @@ void trigger_fire(uint32_t delay_ticks, uint32_t width_ticks) {
   const uint32_t rise_at = edge_count > 0u ? edge_count : 1u;
   const uint32_t last_high = total / ticks_per_count - 1u;
   TIM1->PSC = timer_counts_per_tick * ticks_per_count - 1u;
-  TIM1->CCR[0] = rise_at;
+  TIM1->CCR1 = rise_at;
   TIM1->ARR = last_high > rise_at ? last_high : rise_at; /* at least one count high */
   TIM1->EGR = TIM_EGR_UG; /* load PSC, restart from 0 (URS: no update interrupt) */
   TIM1->CR1 |= TIM_CR1_CEN;
