@@ -8,7 +8,7 @@ set(image goniocal-fw-stm32f4)
 add_executable(goniocal_fw_stm32f4
   startup.c
   main.c
-  port.c
+  board_port.c
   build_info.c
   bootloader.c
   clock.c
@@ -19,7 +19,7 @@ add_executable(goniocal_fw_stm32f4
   safety_inputs.c
   step_timer.c
   timebase.c
-  trigger.c
+  trigger_pulse.c
   unique_id.c
   usart.c
   watchdog.c)

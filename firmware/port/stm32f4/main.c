@@ -3,7 +3,7 @@
 #include "bootloader.h"
 #include "build_info.h"
 #include "clock.h"
-#include "port.h"
+#include "board_port.h"
 #include "reset_cause.h"
 #include "rig/firmware.h"
 #include "step_timer.h"

@@ -1,8 +1,8 @@
 /* The camera trigger pulse from TIM1_CH1 in one-pulse mode: the output rises delay after the
  * call and falls width later, timed by hardware. The encoder latch at the rising edge is in
  * encoder.c (the pulse is wired back to the encoder timers' CH4). */
-#ifndef GONIOCAL_TRIGGER_H
-#define GONIOCAL_TRIGGER_H
+#ifndef GONIOCAL_STM32_TRIGGER_PULSE_H
+#define GONIOCAL_STM32_TRIGGER_PULSE_H
 
 #include <stdint.h>
 

@@ -1,5 +1,5 @@
 /* Trigger pulse (RM0090 17.3.15 one-pulse mode on the advanced-control timer TIM1). */
-#include "trigger.h"
+#include "trigger_pulse.h"
 
 #include "board.h"
 #include "clock.h"

@@ -1,5 +1,5 @@
 /* The rig_port table of this board: thin glue from the core's contract to the drivers. */
-#include "port.h"
+#include "board_port.h"
 
 #include "board.h"
 #include "bootloader.h"
@@ -13,7 +13,7 @@
 #include "step_timer.h"
 #include "stm32f405_regs.h"
 #include "timebase.h"
-#include "trigger.h"
+#include "trigger_pulse.h"
 #include "unique_id.h"
 #include "usart.h"
 #include "watchdog.h"

@@ -1,6 +1,6 @@
 /* The STM32F4 implementation of the core's hardware contract (port/port.h). */
-#ifndef GONIOCAL_STM32_PORT_H
-#define GONIOCAL_STM32_PORT_H
+#ifndef GONIOCAL_STM32_BOARD_PORT_H
+#define GONIOCAL_STM32_BOARD_PORT_H
 
 #include "port/port.h"
 
