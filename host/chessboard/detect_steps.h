@@ -72,6 +72,20 @@ struct ResponseWindow {
 std::vector<CornerCandidate> find_corner_candidates(const cv::Mat& grey, cv::Rect roi,
                                                     ResponseWindow window, double mu);
 
+// The same in two steps, for thresholding one region's response at several `mu`: the response
+// map (integral image, scores, the dilated scores, the strongest), then the candidates above
+// mu x the strongest. select_corner_candidates(grey, corner_response_map(grey, roi, w), mu) is
+// find_corner_candidates(grey, roi, w, mu).
+struct CornerResponseMap {
+  cv::Rect roi;  // clipped to where every box fits; empty: no candidates
+  int reach = 0;
+  ResponseWindow window;
+  cv::Mat sum, score, diagonal, dilated;
+  double max_score = 0;
+};
+CornerResponseMap corner_response_map(const cv::Mat& grey, cv::Rect roi, ResponseWindow window);
+std::vector<CornerCandidate> select_corner_candidates(const cv::Mat& grey, const CornerResponseMap& map, double mu);
+
 // The published cross-entropy of the two pairs of opposite quadrants (D13 + D24), divided by
 // the same measure between the window and its copy turned by 90 degrees: ~0 at an X-junction
 // (point-symmetric, colours swap under a quarter turn), ~1 or more at edges and texture.

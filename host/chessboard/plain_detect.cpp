@@ -201,8 +201,8 @@ Detection detect_plain(const cv::Mat& grey, const PlainBoard& board, const Detec
   double factor = 1.0;
   for (int l = 0; l < 4 && std::min(level.cols, level.rows) >= 64; ++l) {
     ResponseWindow window{2, 8};
-    std::vector<CornerCandidate> cands =
-        find_corner_candidates(level, {0, 0, level.cols, level.rows}, window, options.preselect_mu);
+    const CornerResponseMap response = corner_response_map(level, {0, 0, level.cols, level.rows}, window);
+    std::vector<CornerCandidate> cands = select_corner_candidates(level, response, options.preselect_mu);
     // Level pixel x is the full-resolution block whose centre is factor * x + (factor - 1) / 2.
     for (auto& c : cands) c.position = c.position * factor + cv::Point2d(1, 1) * ((factor - 1) / 2);
     det.candidates = static_cast<int>(cands.size());
@@ -221,7 +221,7 @@ Detection detect_plain(const cv::Mat& grey, const PlainBoard& board, const Detec
       if (windows.empty()) {
         // A lattice smaller than the board or with holes: grow it on the weaker candidates too.
         if (!weak_found) {
-          weak = find_corner_candidates(level, {0, 0, level.cols, level.rows}, window, kWeakFraction * options.preselect_mu);
+          weak = select_corner_candidates(level, response, kWeakFraction * options.preselect_mu);  // the same map
           for (auto& c : weak) c.position = c.position * factor + cv::Point2d(1, 1) * ((factor - 1) / 2);
           weak_found = true;
         }
