@@ -24,7 +24,7 @@ void add_solve_commands(CLI::App& app, int& exit_code);  // solve, simulate, rep
 void add_camera_commands(CLI::App& app, int& exit_code);  // cameras, spot
 void add_flash_commands(CLI::App& app, int& exit_code);   // flash
 void add_run_commands(CLI::App& app, int& exit_code);     // run
-void add_live_commands(CLI::App& app, int& exit_code);    // live (host/web)
+void add_web_commands(CLI::App& app, int& exit_code);     // live, serve (host/web)
 void add_completion_command(CLI::App& app, int& exit_code);  // completion (after every other command)
 
 }  // namespace goniocal::cli

@@ -27,7 +27,7 @@ int main(int argc, char** argv) {
   goniocal::cli::add_camera_commands(app, exit_code);
   goniocal::cli::add_flash_commands(app, exit_code);
   goniocal::cli::add_run_commands(app, exit_code);
-  goniocal::cli::add_live_commands(app, exit_code);
+  goniocal::cli::add_web_commands(app, exit_code);
   goniocal::cli::add_completion_command(app, exit_code);
   goniocal::cli::finish_app(app);
   return goniocal::cli::run_app(app, argc, argv, exit_code);

@@ -12,6 +12,8 @@
 #include "io/error.h"
 #include "model/camera_model.h"
 #include "transport/transport.h"
+#include "web/run_view.h"
+#include "web/server.h"
 
 namespace goniocal::cli {
 namespace {
@@ -26,6 +28,7 @@ struct RunCommandOptions {
   bool dry_run = false;
   bool no_progress = false;
   std::vector<double> psi, phi;  // from:to:step overrides
+  std::string serve, token;      // --serve HOST:PORT: the run's page (host/web/run_view.h)
 };
 
 acquisition::AxisRange range_from(const std::vector<double>& v, const char* name) {
@@ -89,7 +92,19 @@ int run(RunCommandOptions& o) {
   o.run.progress = !o.no_progress;
   std::FILE* out = o.run.log_json == "-" ? stderr : stdout;  // stdout carries the events then
   std::fprintf(out, "%s", acquisition::describe_plan(plan).c_str());
+  // The page reads the run directory on the server's threads; the run never waits on it.
+  std::unique_ptr<web::RunView> view;
+  std::unique_ptr<web::Server> server;
+  if (!o.serve.empty()) {
+    view = std::make_unique<web::RunView>(o.directory);
+    server = std::make_unique<web::Server>(web::server_options(o.serve, o.token));
+    view->serve(*server);
+    server->start();
+    std::fprintf(out, "serve %s\ntoken %s\n", server->url().c_str(), server->options().token.c_str());
+    std::fflush(out);
+  }
   const acquisition::RunSummary summary = acquisition::run_calibration(plan, o.run);
+  if (server) server->stop();
   if (!summary.stopped_on_request.empty()) {
     std::fprintf(stderr, "goniocal: %s\n", summary.stopped_on_request.c_str());
     return acquisition::kExitStoppedOnRequest;
@@ -135,10 +150,15 @@ void add_run_commands(CLI::App& app, int& exit_code) {
                   "Append the run's events (start, pass, position, retry, fault, end) to FILE, one JSON object "
                   "per line (docs/run-events.md); - writes them to stdout and the rest to stderr")
       ->type_name("FILE");
+  cmd->add_option("--serve", o->serve, "Serve the run's page (progress, ETA, spot map, faults) on HOST:PORT while it "
+                                      "runs, as goniocal serve does (docs/web.md)")
+      ->type_name("HOST:PORT");
+  cmd->add_option("--token", o->token, "with --serve: the token a non-loopback page must carry")->envname("GONIOCAL_WEB_TOKEN");
   examples(cmd, {"goniocal run plan.json --dry-run                 # positions and duration, moves nothing",
                  "goniocal run --dir night1 --port /dev/ttyUSB0 --camera aravis:CAM-SERIAL",
                  "goniocal run --resume night1 --port /dev/ttyUSB0 --camera aravis:CAM-SERIAL",
                  "goniocal run --resume night1 --port auto --camera aravis:CAM-SERIAL   # the one rig plugged in",
+                 "goniocal run --dir night1 --port auto --camera aravis:CAM-SERIAL --serve 127.0.0.1:8080   # watch it in a browser",
                  "goniocal run --dir night1 --port auto --camera aravis:CAM-SERIAL --log-json - | jq -c 'select(.event != \"position\")'"});
   cmd->callback([o, resume, &exit_code] {
     o->resume_given = resume->count() > 0;

@@ -16,7 +16,7 @@
 
 #include "imageio/image_codec.h"
 #include "io/error.h"
-#include "web/page_files.h"
+#include "web/page_response.h"
 
 namespace goniocal::web {
 namespace {
@@ -47,14 +47,6 @@ struct CameraRequest {
   std::promise<std::string> done;  // "" or the camera's error
 };
 
-Response file_response(const std::string& name) {
-  const auto& files = page_files();
-  const auto it = files.find(name);
-  if (it == files.end()) return json_error(404, "no " + name + " here");
-  const bool js = name.size() > 3 && name.substr(name.size() - 3) == ".js";
-  const bool css = name.size() > 4 && name.substr(name.size() - 4) == ".css";
-  return {200, js ? "text/javascript" : css ? "text/css" : "text/html; charset=utf-8", it->second};
-}
 
 }  // namespace
 
@@ -199,22 +191,9 @@ std::uint64_t LiveView::frames() const {
 void LiveView::serve(Server& server) {
   State* s = state_.get();
   const std::string token = server.options().token;
-  server.get("/", [token](const Request&) {
-    Response r = file_response("live.html");
-    const std::string mark = "@TOKEN@";
-    const auto at = r.body.find(mark);
-    if (at != std::string::npos) r.body.replace(at, mark.size(), token);
-    return r;
-  });
-  for (const std::string name : {"live.js", "live.css"}) server.get("/" + name, [name](const Request&) { return file_response(name); });
-  server.get("/js/chart.js", [](const Request&) {
-    // Debian's libjs-chart.js, from its installed file: nothing from a CDN, nothing vendored.
-    std::ifstream in("/usr/share/javascript/chart.js/chart.min.js", std::ios::binary);
-    if (!in) return json_error(404, "chart.js is not installed (Debian package libjs-chart.js)");
-    std::ostringstream body;
-    body << in.rdbuf();
-    return Response{200, "text/javascript", body.str()};
-  });
+  server.get("/", [token](const Request&) { return page_file("live.html", token); });
+  for (const std::string name : {"live.js", "live.css"}) server.get("/" + name, [name](const Request&) { return page_file(name); });
+  serve_chart_js(server);
   server.get("/api/spot", [s](const Request&) { return Response{200, "application/json", s->spot_json().dump()}; });
   server.get("/api/status", [s](const Request&) {
     const camera::CameraInfo info = s->camera->info();

@@ -129,18 +129,24 @@ Server::~Server() { stop(); }
 
 void Server::get(const std::string& path, Handler handler) { gets_[path] = std::move(handler); }
 void Server::post(const std::string& path, Handler handler) { posts_[path] = std::move(handler); }
+void Server::get_prefix(const std::string& prefix, Handler handler) { get_prefixes_[prefix] = std::move(handler); }
 
 Response Server::handle(const Request& request) const {
   if (auto refused = check_request(options_, request)) return *refused;
   const auto& routes = request.method == "POST" ? posts_ : gets_;
-  const auto route = routes.find(request.path);
-  if (route == routes.end()) {
+  const Handler* handler = nullptr;
+  if (const auto route = routes.find(request.path); route != routes.end()) handler = &route->second;
+  if (!handler && request.method != "POST") {
+    for (const auto& [prefix, h] : get_prefixes_)
+      if (request.path.rfind(prefix, 0) == 0) handler = &h;
+  }
+  if (!handler) {
     const auto& other = request.method == "POST" ? gets_ : posts_;
     if (other.count(request.path)) return json_error(405, request.path + " does not take " + request.method);
     return json_error(404, "no " + request.path + " here");
   }
   try {
-    return route->second(request);
+    return (*handler)(request);
   } catch (const Error& e) {
     const int status = e.kind() == ErrorKind::bad_input || e.kind() == ErrorKind::usage ? 400 : 500;
     return json_error(status, e.what());

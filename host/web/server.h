@@ -74,6 +74,8 @@ class Server {
   // Exact paths. A handler that throws answers 500 with the message (never crashes the server).
   void get(const std::string& path, Handler handler);
   void post(const std::string& path, Handler handler);
+  // Every GET path that starts with `prefix` and has no exact route (the handler checks the rest).
+  void get_prefix(const std::string& prefix, Handler handler);
 
   // Binds (throws Error(device) naming the address when it cannot) and serves on threads of its own.
   void start();
@@ -87,7 +89,7 @@ class Server {
  private:
   struct Impl;
   ServerOptions options_;
-  std::map<std::string, Handler> gets_, posts_;
+  std::map<std::string, Handler> gets_, posts_, get_prefixes_;
   std::unique_ptr<Impl> impl_;
 };
 

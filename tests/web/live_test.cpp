@@ -12,27 +12,18 @@
 
 #include "child_process.h"
 #include "imageio/image_codec.h"
+#include "browser.h"
 #include "raw_http.h"
 #include "vision/spot_render.h"
 
 using goniocal::testing::ChildProcess;
-using goniocal::testing::run_command;
 using goniocal::testing::TempDir;
 
 namespace {
 
 constexpr double truth_u = 123.37, truth_v = 77.81;
 
-// One HTTP/1.1 exchange with Connection: close; returns status and body.
-std::pair<int, std::string> http(int port, const std::string& method, const std::string& target,
-                                 const std::string& headers = "", const std::string& body = "") {
-  const std::string out = goniocal::testing::send_raw(
-      port, method + " " + target + " HTTP/1.1\r\nHost: 127.0.0.1:" + std::to_string(port) + "\r\nConnection: close\r\n" +
-                headers + "Content-Length: " + std::to_string(body.size()) + "\r\n\r\n" + body);
-  const auto end = out.find("\r\n\r\n");
-  if (out.rfind("HTTP/1.1 ", 0) != 0 || end == std::string::npos) return {-1, out};
-  return {std::stoi(out.substr(9, 3)), out.substr(end + 4)};
-}
+using goniocal::testing::http;
 
 class Live : public ::testing::Test {
  protected:
@@ -113,13 +104,8 @@ TEST_F(Live, AStateChangeNeedsAPostWithTheTokenHeader) {
 }
 
 TEST_F(Live, HeadlessChromiumShowsTheSpotNumbers) {
-  const std::string chromium = "/usr/bin/chromium";
-  if (!std::filesystem::exists(chromium)) GTEST_SKIP() << "chromium is not installed (tools/setup)";
-  TempDir profile;
-  const auto r = run_command({chromium, "--headless", "--no-sandbox", "--disable-gpu", "--no-first-run",
-                              "--user-data-dir=" + profile.path().string(), "--virtual-time-budget=3000",
-                              "--dump-dom", url_},
-                             std::chrono::seconds(60));
+  if (!std::filesystem::exists(goniocal::testing::kChromium)) GTEST_SKIP() << "chromium is not installed (tools/setup)";
+  const auto r = goniocal::testing::headless_dom(url_);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   std::smatch m;
   ASSERT_TRUE(std::regex_search(r.out, m, std::regex("<td id=\"u\">([-0-9.]+)</td>"))) << r.out.substr(0, 3000);

@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <string>
+#include <utility>
 
 namespace goniocal::testing {
 
@@ -42,6 +43,17 @@ inline std::string send_raw(int port, const std::string& raw) {
   }
   close(fd);
   return out;
+}
+
+// One HTTP/1.1 exchange with Connection: close; returns the status (-1: no HTTP answer) and body.
+inline std::pair<int, std::string> http(int port, const std::string& method, const std::string& target,
+                                        const std::string& headers = "", const std::string& body = "") {
+  const std::string out = send_raw(
+      port, method + " " + target + " HTTP/1.1\r\nHost: 127.0.0.1:" + std::to_string(port) + "\r\nConnection: close\r\n" +
+                headers + "Content-Length: " + std::to_string(body.size()) + "\r\n\r\n" + body);
+  const auto end = out.find("\r\n\r\n");
+  if (out.rfind("HTTP/1.1 ", 0) != 0 || end == std::string::npos) return {-1, out};
+  return {std::stoi(out.substr(9, 3)), out.substr(end + 4)};
 }
 
 }  // namespace goniocal::testing
