@@ -60,8 +60,9 @@ PY
     grep -q "^NAME" "$work/solve" && grep -q -- "--image-size" "$work/solve" && grep -q "^EXAMPLES" "$work/solve" \
       || fail "goniocal-solve(1) as man shows it: $(head -20 "$work/solve")"
     for program in goniocal-emulator goniocal-rig-emulator; do
-      MANWIDTH=200 man -l "$prefix/share/man/man1/$program.1.gz" 2>/dev/null | grep -q "usage: $program \[--plant FILE\]" \
-        || fail "$program(1) lacks its usage"
+      MANWIDTH=200 man -l "$prefix/share/man/man1/$program.1.gz" 2>/dev/null > "$work/$program.man" || fail "man -l $program"
+      grep -q "usage: $program \[OPTION\]" "$work/$program.man" && grep -q -- "--plant FILE" "$work/$program.man" \
+        || fail "$program(1) lacks its usage or its options"
     done
     ;;
   completion)  # the installed script completes commands, subcommands, flags and flag values
@@ -83,7 +84,7 @@ SH
     : > "$work/queries"; : > "$work/wanted"
     # query WORDS WANTED MODE: MODE exact (the answer is WANTED) or has (it holds every word of WANTED)
     query() { printf '%s\n' "$1" >> "$work/queries"; printf '%s\t%s\n' "$3" "$2" >> "$work/wanted"; }
-    query "goniocal s" "simulate solve spot" exact
+    query "goniocal s" "serve simulate solve spot" exact
     query "goniocal sol" "solve" exact
     query "goniocal solve --model " "full paper" exact
     query "goniocal -v solve --image-size 2048x2048 --model f" "full" exact

@@ -127,7 +127,7 @@ void print_wrapped(const std::string& left, const std::string& help) {
 [[noreturn]] void help(const EmulatorFront& front) {
   EmulatorCommandLine scratch;
   const std::vector<Spec> all = specs(front, scratch);
-  std::printf("%s: %s\nusage: %s [OPTION]...\n\noptions:\n", front.program.c_str(), front.summary.c_str(),
+  std::printf("%s: %s\n\nusage: %s [OPTION]...\n\noptions:\n", front.program.c_str(), front.summary.c_str(),
               front.program.c_str());
   for (const Spec& s : all) {
     std::string left = s.flag;
